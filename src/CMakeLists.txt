@@ -1,0 +1,17 @@
+add_library(jamflow_core STATIC
+  jamflow/particles.cpp
+  jamflow/neighbor_list.cpp
+  jamflow/forces.cpp
+  jamflow/system.cpp
+  jamflow/config.cpp
+  jamflow/observables.cpp
+  jamflow/statistics.cpp
+  jamflow/files.cpp
+  jamflow/checkpoint.cpp
+  jamflow/trajectory.cpp
+  jamflow/run.cpp
+)
+target_include_directories(jamflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(jamflow_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
+target_link_libraries(jamflow_core PUBLIC OpenMP::OpenMP_CXX fmt::fmt PkgConfig::TOMLPP ${HDF5_C_LIBRARIES}
+                      PRIVATE jamflow_warnings)

@@ -1,0 +1,115 @@
+// LeesEdwardsBox: the one place in jamflow that knows about shear.
+//
+// Cubic periodic box [0,L)^3, flow along x, gradient along y, shear rate γ̇ ("sliding brick").
+//   cumulative strain       γ(t) = γ̇ t
+//   image offset            Δ(t) = γ L  (mod L, kept in [0, L))
+//   streaming velocity      u_s(y) = γ̇ (y − L/2) e_x        (y in [0, L); zero-momentum frame)
+//   fluctuation velocity    v = ṙ − u_s(y)
+// Minimum image of a separation r_ij = r_i − r_j (and of the relative velocity ṙ_ij):
+//   if dy >  L/2: dy −= L, dx −= Δ, dvx −= γ̇L
+//   if dy < −L/2: dy += L, dx += Δ, dvx += γ̇L
+//   then dx, dz wrapped periodically.
+// Wrapping a particle that left [0,L) in y:  y ∓= L, x ∓= Δ, vx ∓= γ̇L (fluctuation velocity unchanged),
+// image_y ±= 1; x and z wrap plainly.
+// Everything is inline: minImage sits in the innermost force loop.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+namespace jamflow {
+
+class LeesEdwardsBox {
+ public:
+  LeesEdwardsBox() = default;
+  LeesEdwardsBox(double length, double shear_rate) : L_(length), inv_L_(1.0 / length), rate_(shear_rate) {}
+
+  double length() const { return L_; }
+  double volume() const { return L_ * L_ * L_; }
+  double shearRate() const { return rate_; }
+  double strain() const { return strain_; }
+  double offset() const { return offset_; }
+  // Velocity jump between a particle and its image one box up in y.
+  double velocityJump() const { return rate_ * L_; }
+
+  // Advance the cumulative strain by γ̇ dt (call once per step, after the drift).
+  void advance(double dt) { setStrain(strain_ + rate_ * dt); }
+  void setStrain(double strain) {
+    strain_ = strain;
+    double o = std::fmod(strain_ * L_, L_);
+    if (o < 0) o += L_;
+    offset_ = o;
+  }
+
+  double streamingVelocityX(double y) const { return rate_ * (y - 0.5 * L_); }
+
+  // Minimum image of a separation. Returns the crossing direction (+1: j imaged from above, i.e. dy was
+  // > L/2; −1: from below; 0: none) so that relative velocities can be corrected with velocityJump().
+  int minImage(double& dx, double& dy, double& dz) const {
+    int crossing = 0;
+    if (dy > 0.5 * L_) {
+      dy -= L_;
+      dx -= offset_;
+      crossing = 1;
+    } else if (dy < -0.5 * L_) {
+      dy += L_;
+      dx += offset_;
+      crossing = -1;
+    }
+    dx -= L_ * std::nearbyint(dx * inv_L_);
+    dz -= L_ * std::nearbyint(dz * inv_L_);
+    return crossing;
+  }
+
+  // Minimum image of separation and of the lab-frame relative velocity ṙ_i − ṙ_j.
+  void minImage(double& dx, double& dy, double& dz, double& dvx) const {
+    const int crossing = minImage(dx, dy, dz);
+    dvx -= crossing * velocityJump();
+  }
+
+  // Bring a particle back into [0,L)^3, applying the Lees–Edwards shift and velocity jump.
+  void wrap(double& x, double& y, double& z, double& vx, std::int32_t& ix, std::int32_t& iy,
+            std::int32_t& iz) const {
+    if (y >= L_) {
+      y -= L_;
+      x -= offset_;
+      vx -= velocityJump();
+      ++iy;
+    } else if (y < 0.0) {
+      y += L_;
+      x += offset_;
+      vx += velocityJump();
+      --iy;
+    }
+    // A pathological step could move more than one box; fall back to repeated wrapping.
+    while (y >= L_ || y < 0.0) {
+      if (!std::isfinite(y)) return;
+      const double s = y >= L_ ? 1.0 : -1.0;
+      y -= s * L_;
+      x -= s * offset_;
+      vx -= s * velocityJump();
+      iy += static_cast<std::int32_t>(s);
+    }
+    wrapPlain(x, ix);
+    wrapPlain(z, iz);
+  }
+
+ private:
+  void wrapPlain(double& c, std::int32_t& image) const {
+    if (c >= L_ || c < 0.0) {
+      const double shift = std::floor(c * inv_L_);
+      c -= shift * L_;
+      if (c >= L_) c -= L_;  // rounding at the upper edge
+      if (c < 0.0) c = 0.0;
+      image += static_cast<std::int32_t>(shift);
+    }
+  }
+
+  double L_ = 1.0;
+  double inv_L_ = 1.0;
+  double rate_ = 0.0;
+  double strain_ = 0.0;
+  double offset_ = 0.0;
+};
+
+}  // namespace jamflow

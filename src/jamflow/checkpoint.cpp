@@ -1,0 +1,176 @@
+// Checkpoint (de)serialisation with size, version and CRC-32 checks.
+#include "jamflow/checkpoint.hpp"
+
+#include <fmt/format.h>
+
+#include <cstring>
+
+#include "jamflow/errors.hpp"
+#include "jamflow/files.hpp"
+
+namespace jamflow {
+
+namespace {
+
+constexpr char kMagic[8] = {'J', 'A', 'M', 'F', 'L', 'O', 'W', 'C'};
+constexpr std::size_t kHeader = 8 + 4 + 4 + 8 + 4;
+
+class Writer {
+ public:
+  template <class T>
+  void pod(const T& v) {
+    const auto* b = reinterpret_cast<const char*>(&v);
+    out.append(b, sizeof(T));
+  }
+  template <class T>
+  void vec(const std::vector<T>& v) {
+    pod(static_cast<std::uint64_t>(v.size()));
+    out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  void str(const std::string& s) {
+    pod(static_cast<std::uint64_t>(s.size()));
+    out.append(s);
+  }
+  std::string out;
+};
+
+class Reader {
+ public:
+  Reader(const char* d, std::size_t n, const std::string& p) : data(d), size(n), path(p) {}
+  template <class T>
+  T pod() {
+    T v;
+    need(sizeof(T));
+    std::memcpy(&v, data + pos, sizeof(T));
+    pos += sizeof(T);
+    return v;
+  }
+  template <class T>
+  void vec(std::vector<T>& v, std::size_t expected = SIZE_MAX) {
+    const auto n = pod<std::uint64_t>();
+    if (expected != SIZE_MAX && n != expected) fail("array length does not match the configuration");
+    need(n * sizeof(T));
+    v.resize(n);
+    std::memcpy(v.data(), data + pos, n * sizeof(T));
+    pos += n * sizeof(T);
+  }
+  std::string str() {
+    const auto n = pod<std::uint64_t>();
+    need(n);
+    std::string s(data + pos, n);
+    pos += n;
+    return s;
+  }
+  [[noreturn]] void fail(const char* what) const {
+    throw InputError(fmt::format("checkpoint '{}' is unusable: {}", path, what));
+  }
+  void need(std::size_t n) const {
+    if (n > size - pos) fail("payload shorter than its contents (truncated)");
+  }
+  const char* data;
+  std::size_t size;
+  std::size_t pos = 0;
+  std::string path;
+};
+
+// Validates the header and returns a reader over the payload.
+Reader openPayload(const std::string& bytes, const std::string& path) {
+  auto fail = [&](const std::string& what) {
+    throw InputError(fmt::format("checkpoint '{}' is unusable: {}", path, what));
+  };
+  if (bytes.size() < kHeader) fail("file is shorter than the header (truncated)");
+  if (std::memcmp(bytes.data(), kMagic, 8) != 0) fail("not a jamflow checkpoint (bad magic)");
+  std::uint32_t version;
+  std::uint64_t payload;
+  std::uint32_t crc;
+  std::memcpy(&version, bytes.data() + 8, 4);
+  std::memcpy(&payload, bytes.data() + 16, 8);
+  std::memcpy(&crc, bytes.data() + 24, 4);
+  if (version > kCheckpointVersion)
+    fail(fmt::format("written by a newer jamflow (format version {}, this build reads up to {})", version,
+                     kCheckpointVersion));
+  if (version < 1) fail(fmt::format("unknown format version {}", version));
+  if (payload != bytes.size() - kHeader)
+    fail(fmt::format("size {} does not match the header's {} (truncated or padded)", bytes.size() - kHeader, payload));
+  if (crc32(bytes.data() + kHeader, payload) != crc) fail("checksum mismatch (the file is corrupt)");
+  return Reader(bytes.data() + kHeader, payload, path);
+}
+
+}  // namespace
+
+std::string serializeCheckpoint(System& sys, const RunState& run) {
+  Writer w;
+  w.str(run.config_toml);
+  w.pod(static_cast<std::int64_t>(sys.stepCount()));
+  w.pod(sys.box().strain());
+  Particles& p = sys.particles();
+  for (auto* a : p.realArrays()) w.vec(*a);
+  for (auto* a : p.intArrays()) w.vec(*a);
+  w.vec(p.id);
+  const NeighborList::State nl = sys.neighborList().state();
+  w.pod(nl.stride);
+  w.pod(nl.build_strain);
+  w.pod(nl.builds);
+  w.vec(nl.count);
+  w.vec(nl.index);
+  w.pod(run.start_strain);
+  w.vec(run.samples);
+  w.pod(run.layer_sum);
+  w.pod(run.layer_samples);
+  w.pod(run.thermo_bytes);
+  w.pod(run.frames);
+  w.pod(run.wall_seconds);
+  w.vec(run.analysis);
+
+  std::string out(kHeader, '\0');
+  std::memcpy(out.data(), kMagic, 8);
+  const std::uint32_t version = kCheckpointVersion, reserved = 0;
+  const std::uint64_t payload = w.out.size();
+  const std::uint32_t crc = crc32(w.out.data(), w.out.size());
+  std::memcpy(out.data() + 8, &version, 4);
+  std::memcpy(out.data() + 12, &reserved, 4);
+  std::memcpy(out.data() + 16, &payload, 8);
+  std::memcpy(out.data() + 24, &crc, 4);
+  out += w.out;
+  return out;
+}
+
+std::string checkpointConfig(const std::string& bytes, const std::string& path) {
+  Reader r = openPayload(bytes, path);
+  return r.str();
+}
+
+void deserializeCheckpoint(const std::string& bytes, const std::string& path, System& sys, RunState& run) {
+  Reader r = openPayload(bytes, path);
+  run.config_toml = r.str();
+  sys.setStepCount(r.pod<std::int64_t>());
+  sys.box().setStrain(r.pod<double>());
+  Particles& p = sys.particles();
+  const std::size_t n = p.size();
+  for (auto* a : p.realArrays()) r.vec(*a, n);
+  for (auto* a : p.intArrays()) r.vec(*a, n);
+  r.vec(p.id, n);
+  NeighborList::State nl;
+  nl.stride = r.pod<std::uint32_t>();
+  nl.build_strain = r.pod<double>();
+  nl.builds = r.pod<std::uint64_t>();
+  r.vec(nl.count, n);
+  r.vec(nl.index, n * nl.stride);
+  for (std::uint32_t j : nl.index)
+    if (j >= n) r.fail("neighbour index out of range");
+  for (std::uint32_t c : nl.count)
+    if (c > nl.stride) r.fail("neighbour count out of range");
+  sys.neighborList().restore(nl);
+  run.start_strain = r.pod<double>();
+  r.vec(run.samples);
+  if (run.samples.size() % ThermoSample::kFields != 0) r.fail("thermo sample block has a wrong length");
+  run.layer_sum = r.pod<std::array<double, kLayers>>();
+  run.layer_samples = r.pod<double>();
+  run.thermo_bytes = r.pod<std::uint64_t>();
+  run.frames = r.pod<std::uint64_t>();
+  run.wall_seconds = r.pod<double>();
+  r.vec(run.analysis);
+  if (r.pos != r.size) r.fail("trailing bytes after the payload");
+}
+
+}  // namespace jamflow

@@ -1,0 +1,39 @@
+// Checkpoint: the complete state needed to continue a run bit for bit.
+// File layout (little endian):
+//   magic "JAMFLOWC" | u32 format version | u32 reserved | u64 payload bytes | u32 CRC-32 of payload | payload
+// Payload: config TOML, step, box strain, particle arrays (storage order), the neighbour list (its order fixes
+// the force summation order), and the RunState (thermo samples, profile sums, file lengths, timings).
+// Readers refuse: wrong magic, a newer version, a size mismatch (truncation), a CRC mismatch (corruption).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "jamflow/observables.hpp"
+#include "jamflow/system.hpp"
+
+namespace jamflow {
+
+struct RunState {
+  std::string config_toml;
+  double start_strain = 0.0;            // box strain when this run started (runs may continue another's state)
+  std::vector<double> samples;          // ThermoSample::kFields values per sample, in order
+  std::array<double, kLayers> layer_sum{};  // Σ over measured samples of layer mean v_x
+  double layer_samples = 0.0;
+  std::uint64_t thermo_bytes = 0;       // length of thermo.csv at the checkpoint
+  std::uint64_t frames = 0;             // trajectory frames written
+  double wall_seconds = 0.0;
+  std::vector<double> analysis;         // opaque state of on-the-fly analysis
+};
+
+constexpr std::uint32_t kCheckpointVersion = 1;
+
+std::string serializeCheckpoint(System& sys, const RunState& run);
+// Restores into `sys` (constructed from the same config) and `run`. Throws InputError naming the problem.
+void deserializeCheckpoint(const std::string& bytes, const std::string& path, System& sys, RunState& run);
+// Reads only the config TOML stored in a checkpoint (validates the file fully).
+std::string checkpointConfig(const std::string& bytes, const std::string& path);
+
+}  // namespace jamflow

@@ -1,0 +1,63 @@
+// Config: every run parameter, its default, TOML parsing with strict validation, and the resolved dump.
+// Keys (TOML sections.keys):
+//   system.n, system.phi, system.seed, system.dispersity ("mono" | "bi": 50:50, diameter ratio 1.4)
+//   contact.k, contact.zeta, contact.clip_attractive
+//   shear.rate, shear.driving ("boundary" | "sllod")
+//   run.dt, run.warmup_strain, run.strain, run.skin
+//   output.thermo_every, output.checkpoint_every, output.snapshot_every   (strain units; 0 = never)
+// Box length from the volume fraction: L = (Σ_i π d_i³ / 6 / φ)^(1/3).
+// Time-step bound: dt ≤ 0.5 / max(√(k/μ), ζ/μ), μ = M/2 the reduced mass of a contact
+// (0.125 for k = 1, ζ = 2, M = 1; runs above it lose stability or energy balance).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace jamflow {
+
+struct Config {
+  // system
+  std::int64_t n = 80000;
+  double phi = 0.639;
+  std::int64_t seed = 1;
+  std::string dispersity = "mono";
+  // contact
+  double k = 1.0;
+  double zeta = 2.0;
+  bool clip_attractive = false;
+  // shear
+  double rate = 1e-2;
+  std::string driving = "boundary";
+  // run
+  double dt = 0.02;
+  double warmup_strain = 1.0;
+  double strain = 2.0;
+  double skin = 0.3;
+  // output
+  double thermo_every = 0.01;
+  double checkpoint_every = 0.5;
+  double snapshot_every = 0.5;
+
+  double mass = 1.0;  // not configurable: the unit of mass
+
+  double boxLength() const;
+  double largeDiameter() const { return dispersity == "bi" ? 1.4 : 1.0; }
+  double maxStableDt() const;
+  // Throws InputError naming the first impossible parameter.
+  void validate() const;
+  std::string toToml() const;
+  // Physics keys differ (everything except run.strain and output.*)? Returns the first differing key or "".
+  std::string firstPhysicsDifference(const Config& other) const;
+};
+
+// Parse a TOML file (throws InputError with file and line on any problem).
+Config loadConfigFile(const std::string& path);
+// Parse TOML text (`origin` names it in errors).
+Config parseConfig(const std::string& text, const std::string& origin);
+// Apply one "section.key=value" override.
+void applyOverride(Config& cfg, const std::string& assignment);
+
+std::vector<std::string> configKeys();
+
+}  // namespace jamflow

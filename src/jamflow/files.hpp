@@ -1,0 +1,39 @@
+// Files: crash-safe writing. writeFileAtomically writes a temporary file beside the target, flushes and
+// fsyncs it, renames it over the target and fsyncs the directory, so a reader sees the old or the new
+// file, never half of one. Errors (disk full, permission) throw InputError naming the path.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace jamflow {
+
+void writeFileAtomically(const std::string& path, std::string_view contents);
+std::string readFile(const std::string& path);  // throws InputError when missing/unreadable
+bool fileExists(const std::string& path);
+
+// Appends to a log-like file (thermo.csv), fsync on demand; truncates to a given length on resume.
+class AppendFile {
+ public:
+  AppendFile() = default;
+  ~AppendFile();
+  AppendFile(const AppendFile&) = delete;
+  AppendFile& operator=(const AppendFile&) = delete;
+  void open(const std::string& path, std::uint64_t truncate_to);
+  void append(std::string_view text);
+  void sync();  // write out and fsync
+  std::uint64_t size() const { return size_; }
+  void close();
+
+ private:
+  int fd_ = -1;
+  std::string path_;
+  std::string buffer_;
+  std::uint64_t size_ = 0;
+};
+
+std::uint32_t crc32(const void* data, std::size_t n, std::uint32_t crc = 0);
+
+}  // namespace jamflow

@@ -1,0 +1,45 @@
+// Pair forces over the neighbour list, and the obviously-correct O(N²) reference that checks them.
+//   F_i = Σ_j f_ij n_ij,  f_ij = HookeDashpot(h_ij, n_ij·ṙ_ij)    (ṙ_ij minimum-imaged by the box)
+// With Measure = true the same loop also accumulates, over contacts (each pair once):
+//   contact pressure tensor  Σ_{i<j} r_ij,α F_ij,β  split into elastic (k h n) and dashpot parts,
+//   elastic energy Σ k h²/2, dissipation rate Σ −f_dash v_n, contact count.
+// The full list visits every pair twice and sums each particle's force in list order: race-free under
+// OpenMP and bit-identical for any thread count. Reductions use fixed blocks in a fixed order.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "jamflow/box.hpp"
+#include "jamflow/contact.hpp"
+#include "jamflow/neighbor_list.hpp"
+#include "jamflow/particles.hpp"
+
+namespace jamflow {
+
+struct ContactMeasures {
+  std::array<double, 6> elastic{};   // xx yy zz xy xz yz of Σ_{i<j} r_α F^el_β
+  std::array<double, 6> dashpot{};   // same for the dashpot part
+  double elastic_energy = 0.0;
+  double dissipation = 0.0;          // Σ −f_dash v_n  (energy per time)
+  double contacts = 0.0;             // number of touching pairs
+  double max_overlap = 0.0;
+  ContactMeasures& operator+=(const ContactMeasures& o);
+};
+
+// Velocities passed separately: the integrator evaluates forces with predicted velocities.
+struct VelocityView {
+  const double* vx;
+  const double* vy;
+  const double* vz;
+};
+
+// Fast path. Writes p.fx, p.fy, p.fz. Returns measures only when `measure` is true.
+ContactMeasures computeForces(Particles& p, VelocityView v, const NeighborList& list, const LeesEdwardsBox& box,
+                              const HookeDashpot& law, bool measure);
+
+// Reference path: every pair i<j, minimum image, same law. Writes f* into the given arrays.
+ContactMeasures referenceForces(const Particles& p, VelocityView v, const LeesEdwardsBox& box, const HookeDashpot& law,
+                                std::vector<double>& fx, std::vector<double>& fy, std::vector<double>& fz);
+
+}  // namespace jamflow

@@ -1,0 +1,139 @@
+// NeighborList: counting sort by cell, then a per-particle 27-cell stencil with the Lees–Edwards shift
+// applied (via the box offset) to rows that wrap in y. See neighbor_list.hpp for the rebuild rule.
+#include "jamflow/neighbor_list.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "jamflow/errors.hpp"
+
+namespace jamflow {
+
+namespace {
+int wrapIndex(int c, int n) { return ((c % n) + n) % n; }
+}  // namespace
+
+void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
+  const double L = box.length();
+  ncell_ = static_cast<int>(std::floor(L / listRadius()));
+  if (ncell_ < 3) {
+    throw InputError(fmt::format("box length {:.4g} is too small for the neighbour list radius {:.4g} "
+                                 "(need L >= 3 x radius: use more particles)",
+                                 L, listRadius()));
+  }
+  cell_width_ = L / ncell_;
+  const std::size_t n = p.size();
+  const std::size_t ncells = static_cast<std::size_t>(ncell_) * ncell_ * ncell_;
+  cell_of_.resize(n);
+  cell_start_.assign(ncells + 1, 0);
+  const double inv_w = 1.0 / cell_width_;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int cx = std::min(static_cast<int>(p.x[i] * inv_w), ncell_ - 1);
+    const int cy = std::min(static_cast<int>(p.y[i] * inv_w), ncell_ - 1);
+    const int cz = std::min(static_cast<int>(p.z[i] * inv_w), ncell_ - 1);
+    const auto c = static_cast<std::uint32_t>((cz * ncell_ + cy) * ncell_ + cx);
+    cell_of_[i] = c;
+    ++cell_start_[c + 1];
+  }
+  for (std::size_t c = 0; c < ncells; ++c) cell_start_[c + 1] += cell_start_[c];
+  cell_items_.resize(n);
+  order_.assign(cell_start_.begin(), cell_start_.end() - 1);  // running insert positions
+  for (std::size_t i = 0; i < n; ++i) cell_items_[order_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+}
+
+void NeighborList::build(Particles& p, const LeesEdwardsBox& box) {
+  binParticles(p, box);
+  // cell_items_ is a stable counting sort of the particles by cell: apply it as the new storage order.
+  order_.assign(cell_items_.begin(), cell_items_.end());
+  p.permute(order_, scratch_real_, scratch_id_);
+  for (std::size_t k = 0; k < p.size(); ++k) cell_items_[k] = static_cast<std::uint32_t>(k);
+  // cell_of_ must follow the permutation too.
+  for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c)
+    for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_of_[k] = static_cast<std::uint32_t>(c);
+  while (!fillList(p, box)) {
+  }
+  build_strain_ = box.strain();
+  ++builds_;
+}
+
+void NeighborList::buildWithoutSorting(const Particles& p, const LeesEdwardsBox& box) {
+  binParticles(p, box);
+  while (!fillList(p, box)) {
+  }
+  build_strain_ = box.strain();
+  ++builds_;
+}
+
+bool NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box) {
+  const std::size_t n = p.size();
+  count_.resize(n);
+  index_.resize(n * stride_);
+  const double r_list = listRadius();
+  const double r_list_sq = r_list * r_list;
+  const double inv_w = 1.0 / cell_width_;
+  const int nc = ncell_;
+  std::uint32_t overflow = 0;
+  const double* __restrict px = p.x.data();
+  const double* __restrict py = p.y.data();
+  const double* __restrict pz = p.z.data();
+
+#pragma omp parallel for schedule(static) reduction(max : overflow)
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t c = cell_of_[i];
+    const int cy0 = static_cast<int>((c / nc) % nc);
+    const int cz0 = static_cast<int>(c / (nc * nc));
+    std::uint32_t m = 0;
+    std::uint32_t* out = index_.data() + i * stride_;
+    for (int dzc = -1; dzc <= 1; ++dzc) {
+      const int cz = wrapIndex(cz0 + dzc, nc);
+      for (int dyc = -1; dyc <= 1; ++dyc) {
+        const int cy_raw = cy0 + dyc;
+        const int cy = wrapIndex(cy_raw, nc);
+        // A partner one box up in y is imaged at x + Δ, so we look for x_j ≈ x_i − Δ there (and + Δ below).
+        double shift = 0.0;
+        if (cy_raw >= nc) shift = -box.offset();
+        if (cy_raw < 0) shift = box.offset();
+        const double xc = px[i] + shift;
+        int xlo = static_cast<int>(std::floor((xc - r_list) * inv_w));
+        int xhi = static_cast<int>(std::floor((xc + r_list) * inv_w));
+        if (xhi - xlo + 1 > nc) xhi = xlo + nc - 1;
+        for (int cxr = xlo; cxr <= xhi; ++cxr) {
+          const int cx = wrapIndex(cxr, nc);
+          const std::size_t cell = static_cast<std::size_t>((cz * nc + cy) * nc + cx);
+          for (std::uint32_t jj = cell_start_[cell]; jj < cell_start_[cell + 1]; ++jj) {
+            const std::uint32_t j = cell_items_[jj];
+            if (j == i) continue;
+            double dx = px[i] - px[j], dy = py[i] - py[j], dz = pz[i] - pz[j];
+            box.minImage(dx, dy, dz);
+            if (dx * dx + dy * dy + dz * dz < r_list_sq) {
+              if (m < stride_) out[m] = j;
+              ++m;
+            }
+          }
+        }
+      }
+    }
+    count_[i] = std::min(m, stride_);
+    overflow = std::max(overflow, m);
+  }
+  if (overflow > stride_) {
+    if (overflow > kMaxNeighbors) {
+      throw NumericalError(fmt::format(
+          "neighbour-list overflow: a particle has {} neighbours within {:.3g} (limit {}); the packing has "
+          "collapsed, most likely because dt is too large or the initial overlaps were not relaxed",
+          overflow, r_list, kMaxNeighbors));
+    }
+    stride_ = ((overflow + 7) / 8) * 8 + 8;
+    return false;
+  }
+  return true;
+}
+
+bool NeighborList::needsRebuild(double max_nonaffine_displacement_sq, const LeesEdwardsBox& box) const {
+  const double strain_since = std::abs(box.strain() - build_strain_);
+  return 2.0 * std::sqrt(max_nonaffine_displacement_sq) + strain_since * listRadius() > skin_;
+}
+
+}  // namespace jamflow

@@ -1,0 +1,302 @@
+// Run driver (see run.hpp): directory policy, the step loop with its output schedule, checkpoints, signals.
+#include "jamflow/run.hpp"
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+
+#include "jamflow/checkpoint.hpp"
+#include "jamflow/errors.hpp"
+#include "jamflow/files.hpp"
+#include "jamflow/observables.hpp"
+#include "jamflow/statistics.hpp"
+#include "jamflow/system.hpp"
+#include "jamflow/trajectory.hpp"
+
+namespace fs = std::filesystem;
+
+namespace jamflow {
+
+namespace {
+
+std::atomic<int> g_signal{0};
+extern "C" void onSignal(int sig) { g_signal.store(sig); }
+
+std::int64_t stepsFor(double strain, const Config& cfg) {
+  if (cfg.rate <= 0.0) return 0;
+  return static_cast<std::int64_t>(std::llround(strain / (cfg.rate * cfg.dt)));
+}
+
+std::string jsonNumber(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : "null"; }
+std::string jsonStat(const MeanError& m) {
+  return fmt::format("{{\"mean\": {}, \"err\": {}}}", jsonNumber(m.mean), jsonNumber(m.err));
+}
+
+class RunDirectory {
+ public:
+  explicit RunDirectory(std::string dir) : dir_(std::move(dir)) {}
+  std::string path(const char* name) const { return (fs::path(dir_) / name).string(); }
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
+};
+
+void writeCheckpoint(const RunDirectory& d, System& sys, RunState& state, AppendFile& thermo, double wall) {
+  thermo.sync();
+  state.thermo_bytes = thermo.size();
+  state.wall_seconds = wall;
+  const std::string bytes = serializeCheckpoint(sys, state);
+  const std::string cur = d.path("checkpoint.bin");
+  // Keep the previous checkpoint until the new one is complete.
+  if (fileExists(cur)) {
+    std::error_code ec;
+    fs::copy_file(cur, d.path("checkpoint.prev.bin"), fs::copy_options::overwrite_existing, ec);
+  }
+  writeFileAtomically(cur, bytes);
+}
+
+// Loads the newest readable checkpoint of a run directory.
+std::string readCheckpointBytes(const RunDirectory& d, std::string& used_path) {
+  std::string first_error;
+  for (const char* name : {"checkpoint.bin", "checkpoint.prev.bin"}) {
+    const std::string p = d.path(name);
+    if (!fileExists(p)) continue;
+    std::string bytes = readFile(p);
+    try {
+      checkpointConfig(bytes, p);
+      used_path = p;
+      return bytes;
+    } catch (const InputError& e) {
+      if (first_error.empty()) first_error = e.what();
+    }
+  }
+  if (!first_error.empty()) throw InputError(first_error);
+  throw InputError(fmt::format("no checkpoint in '{}' to resume from", d.dir()));
+}
+
+std::string formatDuration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  if (s < 60) return fmt::format("{:.0f}s", s);
+  if (s < 3600) return fmt::format("{:.0f}m{:02.0f}s", std::floor(s / 60), std::fmod(s, 60));
+  return fmt::format("{:.0f}h{:02.0f}m", std::floor(s / 3600), std::fmod(s / 60, 60));
+}
+
+}  // namespace
+
+int runCommand(const RunOptions& opts) {
+  if (opts.output_dir.empty()) throw InputError("missing output directory: use -o DIR");
+  if (opts.resume && opts.force) throw InputError("--resume and --force exclude each other");
+  if (opts.resume && !opts.from_dir.empty()) throw InputError("--resume and --from exclude each other");
+  if (opts.threads < 0) throw InputError(fmt::format("--threads {} must be >= 1", opts.threads));
+  if (opts.threads > 0) omp_set_num_threads(opts.threads);
+  const RunDirectory dir(opts.output_dir);
+
+  // Resolve the configuration.
+  Config cfg;
+  if (!opts.config_path.empty()) cfg = loadConfigFile(opts.config_path);
+  for (const auto& o : opts.overrides) applyOverride(cfg, o);
+  cfg.validate();
+
+  const bool exists = fs::exists(opts.output_dir);
+  if (exists && !fs::is_directory(opts.output_dir))
+    throw InputError(fmt::format("output '{}' exists and is not a directory", opts.output_dir));
+  if (exists && !opts.resume && !opts.force && !fs::is_empty(opts.output_dir))
+    throw InputError(fmt::format("output directory '{}' exists: use --resume to continue it or --force to replace it",
+                                 opts.output_dir));
+  if (!exists && opts.resume) throw InputError(fmt::format("--resume: no run directory '{}'", opts.output_dir));
+
+  System sys(cfg);
+  RunState state;
+  std::string resumed_from;
+  if (opts.resume) {
+    const Config stored = loadConfigFile(dir.path("config.toml"));
+    if (opts.config_path.empty() && opts.overrides.empty()) {
+      cfg = stored;
+    } else if (const std::string key = cfg.firstPhysicsDifference(stored); !key.empty()) {
+      throw InputError(fmt::format("--resume: the given config changes {} from the run in '{}'; start a new "
+                                   "run (or --from) instead",
+                                   key, opts.output_dir));
+    }
+    cfg.validate();
+    sys = System(cfg);
+    const std::string bytes = readCheckpointBytes(dir, resumed_from);
+    deserializeCheckpoint(bytes, resumed_from, sys, state);
+    const Config in_ckpt = parseConfig(state.config_toml, resumed_from);
+    if (const std::string key = cfg.firstPhysicsDifference(in_ckpt); !key.empty())
+      throw InputError(fmt::format("--resume: checkpoint '{}' belongs to a run with a different {}", resumed_from, key));
+  } else {
+    // Probe writability before any work.
+    std::error_code ec;
+    fs::create_directories(opts.output_dir, ec);
+    if (ec) throw InputError(fmt::format("cannot create output directory '{}': {}", opts.output_dir, ec.message()));
+    if (!opts.from_dir.empty()) {
+      const RunDirectory from(opts.from_dir);
+      std::string used;
+      const std::string bytes = readCheckpointBytes(from, used);
+      const Config src = parseConfig(checkpointConfig(bytes, used), used);
+      if (src.n != cfg.n || src.phi != cfg.phi || src.dispersity != cfg.dispersity)
+        throw InputError(fmt::format("--from '{}': its system (n, phi, dispersity) differs from this config",
+                                     opts.from_dir));
+      Config src_cfg = src;
+      System source(src_cfg);
+      RunState ignored;
+      deserializeCheckpoint(bytes, used, source, ignored);
+      source.setShearRate(cfg.rate);
+      source.setStepCount(0);
+      for (auto* a : {&source.particles().dx_na, &source.particles().dy_na, &source.particles().dz_na})
+        std::fill(a->begin(), a->end(), 0.0);
+      sys = System(cfg);
+      sys.particles() = source.particles();
+      sys.box().setStrain(source.box().strain());
+      sys.neighborList().restore(source.neighborList().state());
+      state.start_strain = sys.box().strain();
+      sys.evaluateForces(false);
+    } else {
+      sys.initialiseRandom(static_cast<std::uint64_t>(cfg.seed), opts.quiet);
+    }
+    if (opts.force)
+      for (const char* name : {"thermo.csv", "summary.json", "trajectory.h5", "checkpoint.bin", "checkpoint.prev.bin"})
+        fs::remove(dir.path(name));
+    writeFileAtomically(dir.path("config.toml"), cfg.toToml());
+    state.config_toml = cfg.toToml();
+  }
+
+  const std::int64_t warmup_steps = stepsFor(cfg.warmup_strain, cfg);
+  const std::int64_t total_steps = warmup_steps + stepsFor(cfg.strain, cfg);
+  const std::int64_t thermo_every = std::max<std::int64_t>(1, stepsFor(cfg.thermo_every, cfg));
+  const std::int64_t checkpoint_every = cfg.checkpoint_every > 0 ? std::max<std::int64_t>(1, stepsFor(cfg.checkpoint_every, cfg)) : 0;
+  const std::int64_t snapshot_every = cfg.snapshot_every > 0 ? std::max<std::int64_t>(1, stepsFor(cfg.snapshot_every, cfg)) : 0;
+  const double run_rate_dt = cfg.rate * cfg.dt;
+
+  AppendFile thermo;
+  thermo.open(dir.path("thermo.csv"), opts.resume ? state.thermo_bytes : 0);
+  if (!opts.resume) thermo.append(ThermoSample::csvHeader());
+  TrajectoryWriter traj;
+  if (snapshot_every > 0) traj.open(dir.path("trajectory.h5"), sys, opts.resume, state.frames);
+
+  g_signal.store(0);
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const double wall_before = state.wall_seconds;
+  auto wall = [&] { return wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  const std::int64_t first_step = sys.stepCount();
+  auto last_progress = t0;
+  double measured_wall = 0.0;
+  std::int64_t measured_steps = 0;
+  std::array<double, kLayers> layers{};
+
+  auto sampleNow = [&](const ContactMeasures& m) {
+    const std::int64_t s = sys.stepCount();
+    const bool measuring = s > warmup_steps;
+    const ThermoSample ts = measureThermo(sys, m, static_cast<double>(s) * run_rate_dt, measuring, layers);
+    const auto arr = ts.asArray();
+    state.samples.insert(state.samples.end(), arr.begin(), arr.end());
+    if (measuring) {
+      for (int l = 0; l < kLayers; ++l) state.layer_sum[l] += layers[l];
+      state.layer_samples += 1.0;
+    }
+    thermo.append(ts.csvRow());
+    sys.checkHealth(m.max_overlap);
+  };
+
+  if (sys.stepCount() == 0 && state.samples.empty()) sampleNow(sys.evaluateForces(true));
+
+  int exit_code = 0;
+  try {
+    while (sys.stepCount() < total_steps) {
+      const std::int64_t next = sys.stepCount() + 1;
+      const bool measure = next % thermo_every == 0 || next == total_steps;
+      const auto ts0 = std::chrono::steady_clock::now();
+      const ContactMeasures m = sys.step(measure);
+      if (next > warmup_steps) {
+        measured_wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - ts0).count();
+        ++measured_steps;
+      }
+      if (measure) sampleNow(m);
+      if (snapshot_every > 0 && next % snapshot_every == 0) {
+        traj.writeFrame(sys, static_cast<double>(next) * run_rate_dt);
+        state.frames = traj.frames();
+      }
+      if (checkpoint_every > 0 && next % checkpoint_every == 0 && next != total_steps)
+        writeCheckpoint(dir, sys, state, thermo, wall());
+      if (const int sig = g_signal.load(); sig != 0) {
+        writeCheckpoint(dir, sys, state, thermo, wall());
+        if (!opts.quiet)
+          std::fprintf(stderr, "\njamflow: caught signal %d at step %lld: checkpoint written; continue with --resume\n",
+                       sig, static_cast<long long>(next));
+        exit_code = 128 + sig;
+        break;
+      }
+      if (!opts.quiet) {
+        const auto now = std::chrono::steady_clock::now();
+        if (now - last_progress > std::chrono::seconds(2) || next == total_steps) {
+          last_progress = now;
+          const double elapsed = std::chrono::duration<double>(now - t0).count();
+          const double done = static_cast<double>(next - first_step);
+          const double left = static_cast<double>(total_steps - next);
+          const double ns = elapsed / done / static_cast<double>(cfg.n) * 1e9;
+          std::fprintf(stderr, "\rjamflow: strain %.3f / %.3f  ETA %s  %.1f ns/particle-step   ",
+                       static_cast<double>(next) * run_rate_dt, static_cast<double>(total_steps) * run_rate_dt,
+                       formatDuration(elapsed / done * left).c_str(), ns);
+          std::fflush(stderr);
+        }
+      }
+    }
+  } catch (const NumericalError&) {
+    thermo.sync();
+    throw;
+  }
+  if (!opts.quiet) std::fprintf(stderr, "\n");
+  if (exit_code != 0) return exit_code;
+
+  // Summary over the measured window.
+  const std::size_t nsamp = state.samples.size() / ThermoSample::kFields;
+  std::vector<std::vector<double>> series(ThermoSample::kFields);
+  for (std::size_t s = 0; s < nsamp; ++s) {
+    const ThermoSample ts = ThermoSample::fromArray(state.samples.data() + s * ThermoSample::kFields);
+    if (ts.measuring < 0.5) continue;
+    const auto arr = ts.asArray();
+    for (int f = 0; f < ThermoSample::kFields; ++f) series[f].push_back(arr[f]);
+  }
+  auto stat = [&](int field) { return blockAverage(series[field]); };
+  const MeanError S = stat(3), P = stat(4), T = stat(5), z = stat(6), power = stat(14), diss = stat(15);
+  std::array<double, kLayers> mean_layers{};
+  for (int l = 0; l < kLayers; ++l) mean_layers[l] = state.layer_samples > 0 ? state.layer_sum[l] / state.layer_samples : 0;
+  const double deviation = profileDeviation(mean_layers, cfg.rate, sys.box().length());
+  const double balance = diss.mean != 0 ? power.mean / diss.mean : NAN;
+  const double total_wall = wall();
+  const double ns_per = measured_steps > 0 ? measured_wall / static_cast<double>(measured_steps) / static_cast<double>(cfg.n) * 1e9 : NAN;
+  std::string layer_list;
+  for (int l = 0; l < kLayers; ++l) layer_list += fmt::format("{}{}", l ? ", " : "", jsonNumber(mean_layers[l]));
+  const std::string json = fmt::format(
+      "{{\n  \"S\": {},\n  \"P\": {},\n  \"T\": {},\n  \"z\": {},\n  \"S_kin\": {},\n  \"S_el\": {},\n  \"S_dash\": {},\n"
+      "  \"P_kin\": {},\n  \"P_el\": {},\n  \"P_dash\": {},\n  \"elastic_energy\": {},\n"
+      "  \"power_shear\": {},\n  \"power_diss\": {},\n  \"energy_balance\": {},\n  \"max_profile_deviation\": {},\n"
+      "  \"layer_vx\": [{}],\n  \"samples\": {},\n  \"steps\": {},\n  \"measured_strain\": {},\n  \"n\": {},\n"
+      "  \"L\": {},\n  \"rate\": {},\n  \"neighbor_builds\": {},\n  \"wall_seconds\": {},\n  \"ns_per_particle_step\": {},\n"
+      "  \"threads\": {}\n}}\n",
+      jsonStat(S), jsonStat(P), jsonStat(T), jsonStat(z), jsonStat(stat(7)), jsonStat(stat(8)), jsonStat(stat(9)),
+      jsonStat(stat(10)), jsonStat(stat(11)), jsonStat(stat(12)), jsonStat(stat(13)), jsonStat(power), jsonStat(diss),
+      jsonNumber(balance), jsonNumber(deviation), layer_list, series[3].size(), total_steps,
+      jsonNumber(cfg.strain), cfg.n, jsonNumber(sys.box().length()), jsonNumber(cfg.rate), sys.neighborList().builds(),
+      jsonNumber(total_wall), jsonNumber(ns_per), omp_get_max_threads());
+  writeCheckpoint(dir, sys, state, thermo, total_wall);
+  thermo.close();
+  traj.close();
+  writeFileAtomically(dir.path("summary.json"), json);
+  if (!opts.quiet)
+    std::fprintf(stderr, "jamflow: done: S = %.5g +- %.2g, P = %.5g +- %.2g, T = %.5g +- %.2g, z = %.4g; %s\n", S.mean,
+                 S.err, P.mean, P.err, T.mean, T.err, z.mean, dir.path("summary.json").c_str());
+  return 0;
+}
+
+}  // namespace jamflow

@@ -1,0 +1,28 @@
+// Run driver: one state point from a config to a finished run directory.
+//   DIR/config.toml   resolved config (written atomically)
+//   DIR/thermo.csv    one row per output.thermo_every strain (append log, cut back on resume)
+//   DIR/summary.json  block-averaged means over the measured window (written atomically at the end)
+//   DIR/trajectory.h5 H5MD frames every output.snapshot_every strain
+//   DIR/checkpoint.bin (+ checkpoint.prev.bin) every output.checkpoint_every strain, at SIGINT/SIGTERM, at the end
+// Exit codes: 0 done, 2 bad input, 3 numerical blow-up (last good checkpoint kept), 130/143 interrupted.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace jamflow {
+
+struct RunOptions {
+  std::string config_path;             // empty: built-in defaults
+  std::string output_dir;
+  std::vector<std::string> overrides;  // section.key=value
+  std::string from_dir;                // continue from another run's final state
+  int threads = 0;                     // 0: OpenMP default
+  bool resume = false;
+  bool force = false;
+  bool quiet = false;
+};
+
+int runCommand(const RunOptions& opts);
+
+}  // namespace jamflow

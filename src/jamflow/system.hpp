@@ -1,0 +1,72 @@
+// System: the exact dynamical state (particles, box, neighbour list, step counter) and its time stepping.
+// Integrator: velocity Verlet with a predicted velocity for the velocity-dependent (dashpot) force:
+//   v½ = v(t) + (dt/2) a(t)
+//   r(t+dt) = r(t) + dt v½            (then wrapped by the box; the box applies the Lees–Edwards jump)
+//   ṽ = v½ + (dt/2) a(t)              (prediction of v(t+dt), used only inside the force)
+//   a(t+dt) = F(r(t+dt), ṽ) / M
+//   v(t+dt) = v½ + (dt/2) a(t+dt)
+// Nonaffine displacement, exact for the straight drift: δr += (v½ − u_s(y_mid)) dt, y_mid = y + v½_y dt/2.
+// Boundary-driven shear: velocities are lab-frame; the box supplies all shear knowledge.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "jamflow/box.hpp"
+#include "jamflow/config.hpp"
+#include "jamflow/contact.hpp"
+#include "jamflow/forces.hpp"
+#include "jamflow/neighbor_list.hpp"
+#include "jamflow/particles.hpp"
+
+namespace jamflow {
+
+class System {
+ public:
+  System() = default;
+  explicit System(const Config& cfg);
+
+  // Random positions (overlaps allowed), FIRE relaxation of the overlaps, uniform-shear velocity profile.
+  void initialiseRandom(std::uint64_t seed, bool quiet);
+  // Fluctuation velocities v = ṙ − u_s(y) set to zero: ṙ = u_s(y) (the uniform-shear start).
+  void setUniformShearVelocities();
+  // Change the shear rate keeping fluctuation velocities (used when continuing from another rate).
+  void setShearRate(double rate);
+
+  // One step. With `measure`, the force evaluation also returns the contact measures.
+  ContactMeasures step(bool measure);
+  // Force evaluation at the current state (start of a run / after restoring without stored forces).
+  ContactMeasures evaluateForces(bool measure);
+
+  Particles& particles() { return p_; }
+  const Particles& particles() const { return p_; }
+  LeesEdwardsBox& box() { return box_; }
+  const LeesEdwardsBox& box() const { return box_; }
+  NeighborList& neighborList() { return list_; }
+  const HookeDashpot& law() const { return law_; }
+  double dt() const { return dt_; }
+  std::int64_t stepCount() const { return step_; }
+  void setStepCount(std::int64_t s) { step_ = s; }
+  double time() const { return static_cast<double>(step_) * dt_; }
+
+  // Fluctuation velocity of particle i.
+  double fluctuationVx(std::size_t i) const { return p_.vx[i] - box_.streamingVelocityX(p_.y[i]); }
+
+  // Checks the state for NaN/inf and overlaps beyond a diameter; throws NumericalError with a diagnosis.
+  void checkHealth(double max_overlap) const;
+
+ private:
+  void rebuildList();
+  void relaxOverlaps(bool quiet);
+
+  Config cfg_;
+  Particles p_;
+  LeesEdwardsBox box_;
+  NeighborList list_;
+  HookeDashpot law_;
+  double dt_ = 0.02;
+  std::int64_t step_ = 0;
+  std::vector<double> vpx_, vpy_, vpz_;  // predicted velocities (scratch, permuted at every build)
+};
+
+}  // namespace jamflow
