@@ -1,4 +1,9 @@
+# Analysis and study modules are globbed so that each module's files can be added independently.
+file(GLOB JAMFLOW_ANALYSIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/jamflow/analysis/*.cpp)
+file(GLOB JAMFLOW_STUDY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/jamflow/study/*.cpp)
 add_library(jamflow_core STATIC
+  ${JAMFLOW_ANALYSIS_SOURCES}
+  ${JAMFLOW_STUDY_SOURCES}
   jamflow/particles.cpp
   jamflow/neighbor_list.cpp
   jamflow/forces.cpp

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "jamflow/analysis/on_the_fly.hpp"
 #include "jamflow/checkpoint.hpp"
 #include "jamflow/errors.hpp"
 #include "jamflow/files.hpp"
@@ -48,8 +49,10 @@ class RunDirectory {
   std::string dir_;
 };
 
-void writeCheckpoint(const RunDirectory& d, System& sys, RunState& state, AppendFile& thermo, double wall) {
+void writeCheckpoint(const RunDirectory& d, System& sys, RunState& state, AppendFile& thermo,
+                     const OnTheFlyAnalysis& analysis, double wall) {
   thermo.sync();
+  state.analysis = analysis.saveState();
   state.thermo_bytes = thermo.size();
   state.wall_seconds = wall;
   const std::string bytes = serializeCheckpoint(sys, state);
@@ -175,6 +178,9 @@ int runCommand(const RunOptions& opts) {
   const std::int64_t snapshot_every = cfg.snapshot_every > 0 ? std::max<std::int64_t>(1, stepsFor(cfg.snapshot_every, cfg)) : 0;
   const double run_rate_dt = cfg.rate * cfg.dt;
 
+  OnTheFlyAnalysis analysis(cfg, sys);
+  if (opts.resume) analysis.loadState(state.analysis);
+
   AppendFile thermo;
   thermo.open(dir.path("thermo.csv"), opts.resume ? state.thermo_bytes : 0);
   if (!opts.resume) thermo.append(ThermoSample::csvHeader());
@@ -222,14 +228,16 @@ int runCommand(const RunOptions& opts) {
         ++measured_steps;
       }
       if (measure) sampleNow(m);
+      analysis.sample(sys, next > warmup_steps);
       if (snapshot_every > 0 && next % snapshot_every == 0) {
+        analysis.snapshot(sys, next > warmup_steps);
         traj.writeFrame(sys, static_cast<double>(next) * run_rate_dt);
         state.frames = traj.frames();
       }
       if (checkpoint_every > 0 && next % checkpoint_every == 0 && next != total_steps)
-        writeCheckpoint(dir, sys, state, thermo, wall());
+        writeCheckpoint(dir, sys, state, thermo, analysis, wall());
       if (const int sig = g_signal.load(); sig != 0) {
-        writeCheckpoint(dir, sys, state, thermo, wall());
+        writeCheckpoint(dir, sys, state, thermo, analysis, wall());
         if (!opts.quiet)
           std::fprintf(stderr, "\njamflow: caught signal %d at step %lld: checkpoint written; continue with --resume\n",
                        sig, static_cast<long long>(next));
@@ -277,21 +285,24 @@ int runCommand(const RunOptions& opts) {
   const double ns_per = measured_steps > 0 ? measured_wall / static_cast<double>(measured_steps) / static_cast<double>(cfg.n) * 1e9 : NAN;
   std::string layer_list;
   for (int l = 0; l < kLayers; ++l) layer_list += fmt::format("{}{}", l ? ", " : "", jsonNumber(mean_layers[l]));
+  std::string extra = analysis.summaryJson();
+  if (!extra.empty()) extra = "  " + extra + ",\n";
   const std::string json = fmt::format(
-      "{{\n  \"S\": {},\n  \"P\": {},\n  \"T\": {},\n  \"z\": {},\n  \"S_kin\": {},\n  \"S_el\": {},\n  \"S_dash\": {},\n"
+      "{{\n{}  \"S\": {},\n  \"P\": {},\n  \"T\": {},\n  \"z\": {},\n  \"S_kin\": {},\n  \"S_el\": {},\n  \"S_dash\": {},\n"
       "  \"P_kin\": {},\n  \"P_el\": {},\n  \"P_dash\": {},\n  \"elastic_energy\": {},\n"
       "  \"power_shear\": {},\n  \"power_diss\": {},\n  \"energy_balance\": {},\n  \"max_profile_deviation\": {},\n"
       "  \"layer_vx\": [{}],\n  \"samples\": {},\n  \"steps\": {},\n  \"measured_strain\": {},\n  \"n\": {},\n"
       "  \"L\": {},\n  \"rate\": {},\n  \"neighbor_builds\": {},\n  \"wall_seconds\": {},\n  \"ns_per_particle_step\": {},\n"
       "  \"threads\": {}\n}}\n",
-      jsonStat(S), jsonStat(P), jsonStat(T), jsonStat(z), jsonStat(stat(7)), jsonStat(stat(8)), jsonStat(stat(9)),
+      extra, jsonStat(S), jsonStat(P), jsonStat(T), jsonStat(z), jsonStat(stat(7)), jsonStat(stat(8)), jsonStat(stat(9)),
       jsonStat(stat(10)), jsonStat(stat(11)), jsonStat(stat(12)), jsonStat(stat(13)), jsonStat(power), jsonStat(diss),
       jsonNumber(balance), jsonNumber(deviation), layer_list, series[3].size(), total_steps,
       jsonNumber(cfg.strain), cfg.n, jsonNumber(sys.box().length()), jsonNumber(cfg.rate), sys.neighborList().builds(),
       jsonNumber(total_wall), jsonNumber(ns_per), omp_get_max_threads());
-  writeCheckpoint(dir, sys, state, thermo, total_wall);
+  writeCheckpoint(dir, sys, state, thermo, analysis, total_wall);
   thermo.close();
   traj.close();
+  analysis.writeResults(dir.dir());
   writeFileAtomically(dir.path("summary.json"), json);
   if (!opts.quiet)
     std::fprintf(stderr, "jamflow: done: S = %.5g +- %.2g, P = %.5g +- %.2g, T = %.5g +- %.2g, z = %.4g; %s\n", S.mean,

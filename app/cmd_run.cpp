@@ -1,0 +1,36 @@
+// `jamflow run`: one state point (options map onto jamflow::RunOptions).
+#include <fmt/format.h>
+
+#include <memory>
+
+#include "commands.hpp"
+#include "jamflow/config.hpp"
+#include "jamflow/run.hpp"
+
+namespace jamflow::cli {
+
+void registerRun(CLI::App& app, Action& action) {
+  auto run = std::make_shared<RunOptions>();
+  std::string keys_help = "Config keys (TOML [section] key = value; unknown keys are errors):\n";
+  for (const auto& k : configKeys()) keys_help += "  " + k + "\n";
+  const Config d;
+  keys_help += fmt::format(
+      "Defaults: n={} phi={} seed={} dispersity={} k={} zeta={} clip_attractive={} rate={} driving={} dt={} "
+      "warmup_strain={} strain={} skin={} thermo_every={} checkpoint_every={} snapshot_every={} (strain units)\n",
+      d.n, d.phi, d.seed, d.dispersity, d.k, d.zeta, d.clip_attractive, d.rate, d.driving, d.dt, d.warmup_strain,
+      d.strain, d.skin, d.thermo_every, d.checkpoint_every, d.snapshot_every);
+  auto* cmd = app.add_subcommand("run", "Simulate one state point and measure its rheology");
+  cmd->footer(keys_help +
+              "Exit codes: 0 done, 2 bad input, 3 numerical blow-up, 128+signal interrupted (resumable).");
+  cmd->add_option("config", run->config_path, "TOML config file (omit for the built-in defaults)");
+  cmd->add_option("-o,--output", run->output_dir, "Run directory to create")->required();
+  cmd->add_option("--set", run->overrides, "Override a key: section.key=value (repeatable)");
+  cmd->add_option("--threads", run->threads, "OpenMP threads (default: all cores)");
+  cmd->add_option("--from", run->from_dir, "Start from the final state of another run directory");
+  cmd->add_flag("--resume", run->resume, "Continue the run in DIR from its last checkpoint");
+  cmd->add_flag("--force", run->force, "Replace the results in an existing DIR");
+  cmd->add_flag("--quiet", run->quiet, "No progress line");
+  cmd->callback([run, &action] { action = [run] { return runCommand(*run); }; });
+}
+
+}  // namespace jamflow::cli

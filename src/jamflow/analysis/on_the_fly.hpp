@@ -1,0 +1,39 @@
+// OnTheFlyAnalysis: dynamics and heterogeneity measured while a run steps (issue: C_V, MSD, H(r), τ, D, ξ).
+// Called by the run driver: sample() after every step, snapshot() at every trajectory frame, the state is
+// carried in checkpoints (saveState/loadState), and results are written at the end of the run.
+// Contract with the driver (keep stable):
+//   - sample(sys, measuring) is called after every completed step; `measuring` is false during warm-up.
+//   - snapshot(sys, measuring) is called at each trajectory frame.
+//   - saveState() must round-trip exactly through loadState() (bit-identical resume).
+//   - writeResults(dir) writes its CSV/PNG files atomically; summaryJson() returns extra summary.json members
+//     without braces, e.g. "\"tau\": {\"mean\": 1.0, \"err\": null},\n  \"D\": {...}" (empty string: none).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "jamflow/config.hpp"
+#include "jamflow/system.hpp"
+
+namespace jamflow {
+
+class OnTheFlyAnalysis {
+ public:
+  OnTheFlyAnalysis(const Config& cfg, const System& sys);
+  ~OnTheFlyAnalysis();
+  OnTheFlyAnalysis(const OnTheFlyAnalysis&) = delete;
+  OnTheFlyAnalysis& operator=(const OnTheFlyAnalysis&) = delete;
+
+  void sample(const System& sys, bool measuring);
+  void snapshot(const System& sys, bool measuring);
+  std::vector<double> saveState() const;
+  void loadState(const std::vector<double>& state);
+  void writeResults(const std::string& dir) const;
+  std::string summaryJson() const;
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
+}  // namespace jamflow
