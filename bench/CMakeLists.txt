@@ -1,1 +1,5 @@
-
+# Google Benchmark micro-benchmarks: each fast path beside a naive reference loop.
+find_package(benchmark REQUIRED)
+add_executable(jamflow_micro micro.cpp)
+target_link_libraries(jamflow_micro PRIVATE jamflow_core benchmark::benchmark jamflow_warnings)
+set_target_properties(jamflow_micro PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -16,6 +16,9 @@
 
 #include <cmath>
 #include <cstdint>
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 namespace jamflow {
 
@@ -66,6 +69,36 @@ class LeesEdwardsBox {
     const int crossing = minImage(dx, dy, dz);
     dvx -= crossing * velocityJump();
   }
+
+  // Branch-free minimum image for the force kernel (same result as minImage above, also for dvx):
+  // c = +1 / −1 / 0 for a partner imaged from above / below / not at all.
+  void minImageBranchless(double& dx, double& dy, double& dz, double& dvx) const {
+    const double c = static_cast<double>(dy > 0.5 * L_) - static_cast<double>(dy < -0.5 * L_);
+    dy -= c * L_;
+    dx -= c * offset_;
+    dvx -= c * rate_ * L_;
+    dx -= L_ * std::nearbyint(dx * inv_L_);
+    dz -= L_ * std::nearbyint(dz * inv_L_);
+  }
+
+#if defined(__AVX2__)
+  // The same minimum image on four separations at once (AVX2 lanes), bit-identical to the scalar form.
+  void minImage4(__m256d& dx, __m256d& dy, __m256d& dz, __m256d& dvx) const {
+    const __m256d half_l = _mm256_set1_pd(0.5 * L_);
+    const __m256d one = _mm256_set1_pd(1.0);
+    const __m256d up = _mm256_and_pd(_mm256_cmp_pd(dy, half_l, _CMP_GT_OQ), one);
+    const __m256d down = _mm256_and_pd(_mm256_cmp_pd(dy, _mm256_sub_pd(_mm256_setzero_pd(), half_l), _CMP_LT_OQ), one);
+    const __m256d c = _mm256_sub_pd(up, down);
+    const __m256d l = _mm256_set1_pd(L_);
+    const __m256d inv_l = _mm256_set1_pd(inv_L_);
+    dy = _mm256_sub_pd(dy, _mm256_mul_pd(c, l));
+    dx = _mm256_sub_pd(dx, _mm256_mul_pd(c, _mm256_set1_pd(offset_)));
+    dvx = _mm256_sub_pd(dvx, _mm256_mul_pd(c, _mm256_set1_pd(rate_ * L_)));
+    constexpr int kNearest = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+    dx = _mm256_sub_pd(dx, _mm256_mul_pd(l, _mm256_round_pd(_mm256_mul_pd(dx, inv_l), kNearest)));
+    dz = _mm256_sub_pd(dz, _mm256_mul_pd(l, _mm256_round_pd(_mm256_mul_pd(dz, inv_l), kNearest)));
+  }
+#endif
 
   // Bring a particle back into [0,L)^3, applying the Lees–Edwards shift and velocity jump.
   void wrap(double& x, double& y, double& z, double& vx, std::int32_t& ix, std::int32_t& iy,

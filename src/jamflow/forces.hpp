@@ -3,8 +3,10 @@
 // With Measure = true the same loop also accumulates, over contacts (each pair once):
 //   contact pressure tensor  Σ_{i<j} r_ij,α F_ij,β  split into elastic (k h n) and dashpot parts,
 //   elastic energy Σ k h²/2, dissipation rate Σ −f_dash v_n, contact count.
-// The full list visits every pair twice and sums each particle's force in list order: race-free under
-// OpenMP and bit-identical for any thread count. Reductions use fixed blocks in a fixed order.
+// The kernel reads a packed copy of the state (KernelParticle: position, radius, velocity in one 64-byte
+// line, so each neighbour costs one cache line) and is branch-free over the neighbours: non-touching pairs
+// are masked, not skipped. The full list visits every pair twice and sums each particle's force in list
+// order: race-free under OpenMP and bit-identical for any thread count. Reductions use fixed blocks.
 #pragma once
 
 #include <array>
@@ -34,9 +36,19 @@ struct VelocityView {
   const double* vz;
 };
 
+struct alignas(64) KernelParticle {
+  double x, y, z, radius;
+  double vx, vy, vz, pad;
+};
+
 // Fast path. Writes p.fx, p.fy, p.fz. Returns measures only when `measure` is true.
 ContactMeasures computeForces(Particles& p, VelocityView v, const NeighborList& list, const LeesEdwardsBox& box,
                               const HookeDashpot& law, bool measure);
+
+// Fast path on a packed state, as the integrator uses it. Writes f*; with `kick_dt` > 0 also applies the
+// closing half kick v += kick_dt F / M to p.vx, p.vy, p.vz right after each particle's force is final.
+ContactMeasures computeForcesPacked(const std::vector<KernelParticle>& packed, Particles& p, const NeighborList& list,
+                                    const LeesEdwardsBox& box, const HookeDashpot& law, bool measure, double kick_dt);
 
 // Reference path: every pair i<j, minimum image, same law. Writes f* into the given arrays.
 ContactMeasures referenceForces(const Particles& p, VelocityView v, const LeesEdwardsBox& box, const HookeDashpot& law,

@@ -15,7 +15,7 @@ MeanError blockAverage(const std::vector<double>& series) {
   out.mean = mean;
   std::vector<double> blocks = series;
   double best = 0.0;
-  while (blocks.size() >= 16) {
+  while (blocks.size() >= 8) {
     const double nb = static_cast<double>(blocks.size());
     double var = 0.0;
     for (double v : blocks) var += (v - mean) * (v - mean);

@@ -1,7 +1,7 @@
 // Statistics: mean and standard error of a correlated time series by block averaging
 // (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)): the series is halved repeatedly by pairwise
 // averaging; at each level the naive standard error σ/√(n_b − 1) is computed; the reported error is the
-// largest over the levels that keep at least 16 blocks (a conservative plateau estimate).
+// largest over the levels that keep at least 8 blocks (a conservative plateau estimate).
 #pragma once
 
 #include <vector>

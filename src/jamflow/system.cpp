@@ -30,9 +30,7 @@ System::System(const Config& cfg)
   p_.resize(static_cast<std::size_t>(cfg.n));
   for (std::size_t i = 0; i < p_.size(); ++i)
     p_.radius[i] = 0.5 * ((cfg.dispersity == "bi" && (i % 2 == 1)) ? 1.4 : 1.0);
-  vpx_.resize(p_.size());
-  vpy_.resize(p_.size());
-  vpz_.resize(p_.size());
+  packed_.resize(p_.size());
 }
 
 void System::initialiseRandom(std::uint64_t seed, bool quiet) {
@@ -148,6 +146,22 @@ ContactMeasures System::evaluateForces(bool measure) {
   return computeForces(p_, VelocityView{p_.vx.data(), p_.vy.data(), p_.vz.data()}, list_, box_, law_, measure);
 }
 
+void System::packState(double half_dt) {
+  const std::size_t n = p_.size();
+  const double kick = half_dt / p_.mass;
+  KernelParticle* __restrict out = packed_.data();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i)
+    out[i] = {p_.x[i],
+              p_.y[i],
+              p_.z[i],
+              p_.radius[i],
+              p_.vx[i] + kick * p_.fx[i],
+              p_.vy[i] + kick * p_.fy[i],
+              p_.vz[i] + kick * p_.fz[i],
+              0.0};
+}
+
 ContactMeasures System::step(bool measure) {
   const std::size_t n = p_.size();
   const double dt = dt_;
@@ -165,18 +179,24 @@ ContactMeasures System::step(bool measure) {
     const double* __restrict fx = p_.fx.data();
     const double* __restrict fy = p_.fy.data();
     const double* __restrict fz = p_.fz.data();
+    const double* __restrict rad = p_.radius.data();
     double* __restrict nax = p_.dx_na.data();
     double* __restrict nay = p_.dy_na.data();
     double* __restrict naz = p_.dz_na.data();
     double* __restrict nlx = p_.dx_nl.data();
     double* __restrict nly = p_.dy_nl.data();
     double* __restrict nlz = p_.dz_nl.data();
+    std::int32_t* __restrict imx = p_.ix.data();
+    std::int32_t* __restrict imy = p_.iy.data();
+    std::int32_t* __restrict imz = p_.iz.data();
+    KernelParticle* __restrict out = packed_.data();
     const LeesEdwardsBox& box = box_;
 #pragma omp parallel for schedule(static) reduction(max : max_disp2)
     for (std::size_t i = 0; i < n; ++i) {
-      const double hx = vx[i] + half * fx[i] * inv_m;
-      const double hy = vy[i] + half * fy[i] * inv_m;
-      const double hz = vz[i] + half * fz[i] * inv_m;
+      const double ax = fx[i] * inv_m, ay = fy[i] * inv_m, az = fz[i] * inv_m;
+      const double hx = vx[i] + half * ax;
+      const double hy = vy[i] + half * ay;
+      const double hz = vz[i] + half * az;
       const double y_mid = y[i] + half * hy;
       const double ddx = (hx - box.streamingVelocityX(y_mid)) * dt;
       const double ddy = hy * dt;
@@ -188,50 +208,23 @@ ContactMeasures System::step(bool measure) {
       nly[i] += ddy;
       nlz[i] += ddz;
       max_disp2 = std::max(max_disp2, nlx[i] * nlx[i] + nly[i] * nly[i] + nlz[i] * nlz[i]);
-      x[i] += dt * hx;
-      y[i] += dt * hy;
-      z[i] += dt * hz;
+      double px = x[i] + dt * hx, py = y[i] + dt * hy, pz = z[i] + dt * hz;
       double wx = hx;
-      box.wrap(x[i], y[i], z[i], wx, p_.ix[i], p_.iy[i], p_.iz[i]);
+      box.wrap(px, py, pz, wx, imx[i], imy[i], imz[i]);
+      x[i] = px;
+      y[i] = py;
+      z[i] = pz;
       vx[i] = wx;
       vy[i] = hy;
       vz[i] = hz;
+      out[i] = {px, py, pz, rad[i], wx + half * ax, hy + half * ay, hz + half * az, 0.0};
     }
   }
-  if (list_.needsRebuild(max_disp2, box_)) rebuildList();
-  {
-    const double* __restrict vx = p_.vx.data();
-    const double* __restrict vy = p_.vy.data();
-    const double* __restrict vz = p_.vz.data();
-    const double* __restrict fx = p_.fx.data();
-    const double* __restrict fy = p_.fy.data();
-    const double* __restrict fz = p_.fz.data();
-    double* __restrict px = vpx_.data();
-    double* __restrict py = vpy_.data();
-    double* __restrict pz = vpz_.data();
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      px[i] = vx[i] + half * fx[i] * inv_m;
-      py[i] = vy[i] + half * fy[i] * inv_m;
-      pz[i] = vz[i] + half * fz[i] * inv_m;
-    }
+  if (list_.needsRebuild(max_disp2, box_)) {
+    rebuildList();
+    packState(half);
   }
-  const ContactMeasures m =
-      computeForces(p_, VelocityView{vpx_.data(), vpy_.data(), vpz_.data()}, list_, box_, law_, measure);
-  {
-    double* __restrict vx = p_.vx.data();
-    double* __restrict vy = p_.vy.data();
-    double* __restrict vz = p_.vz.data();
-    const double* __restrict fx = p_.fx.data();
-    const double* __restrict fy = p_.fy.data();
-    const double* __restrict fz = p_.fz.data();
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      vx[i] += half * fx[i] * inv_m;
-      vy[i] += half * fy[i] * inv_m;
-      vz[i] += half * fz[i] * inv_m;
-    }
-  }
+  const ContactMeasures m = computeForcesPacked(packed_, p_, list_, box_, law_, measure, half);
   ++step_;
   return m;
 }

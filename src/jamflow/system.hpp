@@ -7,6 +7,8 @@
 //   v(t+dt) = v½ + (dt/2) a(t+dt)
 // Nonaffine displacement, exact for the straight drift: δr += (v½ − u_s(y_mid)) dt, y_mid = y + v½_y dt/2.
 // Boundary-driven shear: velocities are lab-frame; the box supplies all shear knowledge.
+// One step is two passes over the particles: drift (+ prediction, packed for the kernel) and the force
+// kernel (+ the closing half kick, fused); a neighbour-list rebuild, when due, sits between them.
 #pragma once
 
 #include <cstdint>
@@ -66,7 +68,8 @@ class System {
   HookeDashpot law_;
   double dt_ = 0.02;
   std::int64_t step_ = 0;
-  std::vector<double> vpx_, vpy_, vpz_;  // predicted velocities (scratch, permuted at every build)
+  void packState(double half_dt);  // refresh packed_ from the state: positions and ṽ = v + half_dt F / M
+  std::vector<KernelParticle> packed_;  // the force kernel's view of the state (positions, radius, ṽ)
 };
 
 }  // namespace jamflow
