@@ -1,11 +1,11 @@
 #!/bin/bash
 # Independent LAMMPS reference for jamflow (sheared frictionless spheres).
 # usage: validation/run_lammps.sh -N 4000 --phi 0.639 --rate 1e-2 --dt 0.02 \
-#            --warmup 2 --strain 4 --np 2 --seed 1 [--every 0.01] -o OUTDIR
+#            --warmup 2 --strain 4 --np 2 --seed 1 [--every 0.01] [--relax-steps 4000] -o OUTDIR
 # Writes OUTDIR/log.lammps, OUTDIR/screen.txt and OUTDIR/summary.json.
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-N=4000; PHI=0.639; RATE=1e-2; DT=0.02; WARMUP=2; STRAIN=4; NP=2; SEED=1; EVERY=0.01; OUT=""
+RELAX=4000; N=4000; PHI=0.639; RATE=1e-2; DT=0.02; WARMUP=2; STRAIN=4; NP=2; SEED=1; EVERY=0.01; OUT=""
 LMP="${LMP:-lmp}"; PY="${PYTHON:-/usr/bin/python3}"
 usage() { sed -n '2,6p' "$0"; exit 1; }
 while [ $# -gt 0 ]; do
@@ -19,6 +19,7 @@ while [ $# -gt 0 ]; do
     --np) NP="$2"; shift 2;;
     --seed) SEED="$2"; shift 2;;
     --every) EVERY="$2"; shift 2;;
+    --relax-steps) RELAX="$2"; shift 2;;
     -o|--out) OUT="$2"; shift 2;;
     -h|--help) usage;;
     *) echo "unknown option $1" >&2; usage;;
@@ -41,7 +42,7 @@ t0=$(date +%s.%N)
     -screen "$OUT/screen.txt" -nocite \
     -var N "$N" -var phi "$PHI" -var rate "$RATE" -var dt "$DT" \
     -var warmup "$WARMUP" -var strain "$STRAIN" -var seed "$SEED" \
-    -var thermo_every_strain "$EVERY" )
+    -var thermo_every_strain "$EVERY" -var relax_steps "$RELAX" )
 t1=$(date +%s.%N)
 WALL=$(echo "$t1 - $t0" | bc -l)
 

@@ -3,7 +3,12 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
 #include <cstring>
+#include <functional>
 
 #include "jamflow/errors.hpp"
 #include "jamflow/files.hpp"
@@ -15,23 +20,35 @@ namespace {
 constexpr char kMagic[8] = {'J', 'A', 'M', 'F', 'L', 'O', 'W', 'C'};
 constexpr std::size_t kHeader = 8 + 4 + 4 + 8 + 4;
 
+// Serialises into a sink (a string or a file), keeping the payload's size and CRC-32 as it goes.
 class Writer {
  public:
+  explicit Writer(std::function<void(const char*, std::size_t)> sink) : sink_(std::move(sink)) {}
   template <class T>
   void pod(const T& v) {
-    const auto* b = reinterpret_cast<const char*>(&v);
-    out.append(b, sizeof(T));
+    bytes(reinterpret_cast<const char*>(&v), sizeof(T));
   }
   template <class T>
   void vec(const std::vector<T>& v) {
     pod(static_cast<std::uint64_t>(v.size()));
-    out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    bytes(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   }
   void str(const std::string& s) {
     pod(static_cast<std::uint64_t>(s.size()));
-    out.append(s);
+    bytes(s.data(), s.size());
   }
-  std::string out;
+  void bytes(const char* d, std::size_t n) {
+    crc_ = crc32(d, n, crc_);
+    size_ += n;
+    sink_(d, n);
+  }
+  std::uint32_t crc() const { return crc_; }
+  std::uint64_t size() const { return size_; }
+
+ private:
+  std::function<void(const char*, std::size_t)> sink_;
+  std::uint32_t crc_ = 0;
+  std::uint64_t size_ = 0;
 };
 
 class Reader {
@@ -98,8 +115,9 @@ Reader openPayload(const std::string& bytes, const std::string& path) {
 
 }  // namespace
 
-std::string serializeCheckpoint(System& sys, const RunState& run) {
-  Writer w;
+namespace {
+
+void writePayload(Writer& w, System& sys, const RunState& run) {
   w.str(run.config_toml);
   w.pod(static_cast<std::int64_t>(sys.stepCount()));
   w.pod(sys.box().strain());
@@ -107,12 +125,12 @@ std::string serializeCheckpoint(System& sys, const RunState& run) {
   for (auto* a : p.realArrays()) w.vec(*a);
   for (auto* a : p.intArrays()) w.vec(*a);
   w.vec(p.id);
-  const NeighborList::State nl = sys.neighborList().state();
-  w.pod(nl.stride);
-  w.pod(nl.build_strain);
-  w.pod(nl.builds);
-  w.vec(nl.count);
-  w.vec(nl.index);
+  const NeighborList& nl = sys.neighborList();
+  w.pod(nl.stride());
+  w.pod(nl.buildStrain());
+  w.pod(static_cast<std::uint64_t>(nl.builds()));
+  w.vec(nl.counts());
+  w.vec(nl.indices());
   w.pod(run.start_strain);
   w.vec(run.samples);
   w.pod(run.layer_sum);
@@ -121,18 +139,51 @@ std::string serializeCheckpoint(System& sys, const RunState& run) {
   w.pod(run.frames);
   w.pod(run.wall_seconds);
   w.vec(run.analysis);
+}
 
+std::string header(std::uint64_t payload, std::uint32_t crc) {
   std::string out(kHeader, '\0');
   std::memcpy(out.data(), kMagic, 8);
   const std::uint32_t version = kCheckpointVersion, reserved = 0;
-  const std::uint64_t payload = w.out.size();
-  const std::uint32_t crc = crc32(w.out.data(), w.out.size());
   std::memcpy(out.data() + 8, &version, 4);
   std::memcpy(out.data() + 12, &reserved, 4);
   std::memcpy(out.data() + 16, &payload, 8);
   std::memcpy(out.data() + 24, &crc, 4);
-  out += w.out;
   return out;
+}
+
+}  // namespace
+
+std::string serializeCheckpoint(System& sys, const RunState& run) {
+  std::string payload;
+  Writer w([&](const char* d, std::size_t n) { payload.append(d, n); });
+  writePayload(w, sys, run);
+  return header(w.size(), w.crc()) + payload;
+}
+
+void writeCheckpointFile(const std::string& path, System& sys, const RunState& run) {
+  const std::string tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw InputError(fmt::format("cannot create '{}': {}", tmp, std::strerror(errno)));
+  bool failed = false;
+  auto put = [&](const char* d, std::size_t n) {
+    if (!failed && std::fwrite(d, 1, n, f) != n) failed = true;
+  };
+  const std::string placeholder(kHeader, '\0');
+  put(placeholder.data(), placeholder.size());
+  Writer w(put);
+  writePayload(w, sys, run);
+  const std::string head = header(w.size(), w.crc());
+  if (!failed && (std::fseek(f, 0, SEEK_SET) != 0 || std::fwrite(head.data(), 1, head.size(), f) != head.size()))
+    failed = true;
+  if (!failed && (std::fflush(f) != 0 || ::fsync(::fileno(f)) != 0)) failed = true;
+  const int err = errno;
+  if (std::fclose(f) != 0) failed = true;
+  if (failed) {
+    std::remove(tmp.c_str());
+    throw InputError(fmt::format("cannot write checkpoint '{}': {}", tmp, std::strerror(err ? err : EIO)));
+  }
+  replaceFile(tmp, path);
 }
 
 std::string checkpointConfig(const std::string& bytes, const std::string& path) {

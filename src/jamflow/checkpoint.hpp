@@ -31,6 +31,8 @@ struct RunState {
 constexpr std::uint32_t kCheckpointVersion = 1;
 
 std::string serializeCheckpoint(System& sys, const RunState& run);
+// Streams the checkpoint to `path` crash-safely (temporary file, fsync, rename) without an in-memory copy.
+void writeCheckpointFile(const std::string& path, System& sys, const RunState& run);
 // Restores into `sys` (constructed from the same config) and `run`. Throws InputError naming the problem.
 void deserializeCheckpoint(const std::string& bytes, const std::string& path, System& sys, RunState& run);
 // Reads only the config TOML stored in a checkpoint (validates the file fully).

@@ -53,6 +53,10 @@ void writeFileAtomically(const std::string& path, std::string_view contents) {
     throw;
   }
   ::close(fd);
+  replaceFile(tmp, path);
+}
+
+void replaceFile(const std::string& tmp, const std::string& path) {
   if (::rename(tmp.c_str(), path.c_str()) != 0) {
     const int e = errno;
     ::unlink(tmp.c_str());

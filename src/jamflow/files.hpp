@@ -11,6 +11,8 @@
 namespace jamflow {
 
 void writeFileAtomically(const std::string& path, std::string_view contents);
+// rename(tmp, path) followed by an fsync of the directory.
+void replaceFile(const std::string& tmp, const std::string& path);
 std::string readFile(const std::string& path);  // throws InputError when missing/unreadable
 bool fileExists(const std::string& path);
 

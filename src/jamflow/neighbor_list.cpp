@@ -125,7 +125,7 @@ bool NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box) {
           "collapsed, most likely because dt is too large or the initial overlaps were not relaxed",
           overflow, r_list, kMaxNeighbors));
     }
-    stride_ = ((overflow + 7) / 8) * 8 + 8;
+    stride_ = ((overflow + 3) / 4) * 4 + 4;
     return false;
   }
   return true;

@@ -48,6 +48,8 @@ class NeighborList {
     std::vector<std::uint32_t> count;
     std::vector<std::uint32_t> index;
   };
+  const std::vector<std::uint32_t>& counts() const { return count_; }
+  const std::vector<std::uint32_t>& indices() const { return index_; }
   State state() const { return {stride_, build_strain_, builds_, count_, index_}; }
   void restore(const State& s) {
     stride_ = s.stride;
@@ -65,7 +67,7 @@ class NeighborList {
 
   double range_ = 1.0;
   double skin_ = 0.3;
-  std::uint32_t stride_ = 32;
+  std::uint32_t stride_ = 16;
   double build_strain_ = 0.0;
   std::uint64_t builds_ = 0;
   int ncell_ = 0;  // cells per side

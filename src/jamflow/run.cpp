@@ -55,14 +55,10 @@ void writeCheckpoint(const RunDirectory& d, System& sys, RunState& state, Append
   state.analysis = analysis.saveState();
   state.thermo_bytes = thermo.size();
   state.wall_seconds = wall;
-  const std::string bytes = serializeCheckpoint(sys, state);
   const std::string cur = d.path("checkpoint.bin");
-  // Keep the previous checkpoint until the new one is complete.
-  if (fileExists(cur)) {
-    std::error_code ec;
-    fs::copy_file(cur, d.path("checkpoint.prev.bin"), fs::copy_options::overwrite_existing, ec);
-  }
-  writeFileAtomically(cur, bytes);
+  // The previous checkpoint stays readable (as checkpoint.prev.bin) until the new one is complete.
+  if (fileExists(cur)) replaceFile(cur, d.path("checkpoint.prev.bin"));
+  writeCheckpointFile(cur, sys, state);
 }
 
 // Loads the newest readable checkpoint of a run directory.

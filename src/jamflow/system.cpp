@@ -65,7 +65,7 @@ void System::setShearRate(double rate) {
 }
 
 // FIRE (Bitzek et al., PRL 97, 170201, 2006) on the elastic energy only, at zero strain, until the largest
-// force is below 1e-4 k d or 4000 iterations. At φ near jamming some residual overlap may remain.
+// force is below 1e-4 k d or 1000 iterations. At φ near jamming some residual overlap may remain.
 void System::relaxOverlaps(bool quiet) {
   const HookeDashpot saved = law_;
   law_.zeta = 0.0;
@@ -81,7 +81,7 @@ void System::relaxOverlaps(bool quiet) {
   int since_negative = 0;
   int iter = 0;
   double fmax = 0.0;
-  for (; iter < 4000; ++iter) {
+  for (; iter < 1000; ++iter) {
     double power = 0, vnorm2 = 0, fnorm2 = 0;
     fmax = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
@@ -143,7 +143,8 @@ void System::rebuildList() {
 
 ContactMeasures System::evaluateForces(bool measure) {
   if (list_.builds() == 0) rebuildList();
-  return computeForces(p_, VelocityView{p_.vx.data(), p_.vy.data(), p_.vz.data()}, list_, box_, law_, measure);
+  packState(0.0);
+  return computeForcesPacked(packed_, p_, list_, box_, law_, measure, 0.0);
 }
 
 void System::packState(double half_dt) {
