@@ -100,18 +100,32 @@ class LeesEdwardsBox {
   }
 #endif
 
-  // Bring a particle back into [0,L)^3, applying the Lees–Edwards shift and velocity jump.
-  void wrap(double& x, double& y, double& z, double& vx, std::int32_t& ix, std::int32_t& iy,
-            std::int32_t& iz) const {
+  // Bring a particle back into [0,L)^3, applying the Lees–Edwards shift and velocity jump to the lab-frame vx.
+  void wrap(double& x, double& y, double& z, double& vx, std::int32_t& ix, std::int32_t& iy, std::int32_t& iz) const {
+    wrapImpl<true>(x, y, z, vx, ix, iy, iz);
+  }
+  // The same for a particle whose velocity is stored as the peculiar (fluctuation) velocity (SLLOD):
+  // the velocity is continuous across the boundary, so only the position is shifted.
+  void wrapPeculiar(double& x, double& y, double& z, std::int32_t& ix, std::int32_t& iy, std::int32_t& iz) const {
+    double unused = 0.0;
+    wrapImpl<false>(x, y, z, unused, ix, iy, iz);
+  }
+  // SLLOD coupling for planar shear: dc_x/dt = F_x/M − γ̇ c_y.
+  double sllodAccelerationX(double peculiar_vy) const { return -rate_ * peculiar_vy; }
+
+ private:
+  template <bool Jump>
+  void wrapImpl(double& x, double& y, double& z, double& vx, std::int32_t& ix, std::int32_t& iy,
+                std::int32_t& iz) const {
     if (y >= L_) {
       y -= L_;
       x -= offset_;
-      vx -= velocityJump();
+      if constexpr (Jump) vx -= velocityJump();
       ++iy;
     } else if (y < 0.0) {
       y += L_;
       x += offset_;
-      vx += velocityJump();
+      if constexpr (Jump) vx += velocityJump();
       --iy;
     }
     // A pathological step could move more than one box; fall back to repeated wrapping.
@@ -120,14 +134,13 @@ class LeesEdwardsBox {
       const double s = y >= L_ ? 1.0 : -1.0;
       y -= s * L_;
       x -= s * offset_;
-      vx -= s * velocityJump();
+      if constexpr (Jump) vx -= s * velocityJump();
       iy += static_cast<std::int32_t>(s);
     }
     wrapPlain(x, ix);
     wrapPlain(z, iz);
   }
 
- private:
   void wrapPlain(double& c, std::int32_t& image) const {
     if (c >= L_ || c < 0.0) {
       const double shift = std::floor(c * inv_L_);

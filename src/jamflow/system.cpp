@@ -23,9 +23,7 @@ System::System(const Config& cfg)
       list_(cfg.largeDiameter(), cfg.skin),
       law_{cfg.k, cfg.zeta, cfg.clip_attractive},
       dt_(cfg.dt) {
-  if (cfg.driving != "boundary")
-    throw InputError(fmt::format("shear.driving = \"{}\" is not implemented in this version (use \"boundary\")",
-                                 cfg.driving));
+  sllod_ = cfg.driving == "sllod";
   p_.mass = cfg.mass;
   p_.resize(static_cast<std::size_t>(cfg.n));
   for (std::size_t i = 0; i < p_.size(); ++i)
@@ -49,7 +47,7 @@ void System::initialiseRandom(std::uint64_t seed, bool quiet) {
 
 void System::setUniformShearVelocities() {
   for (std::size_t i = 0; i < p_.size(); ++i) {
-    p_.vx[i] = box_.streamingVelocityX(p_.y[i]);
+    p_.vx[i] = sllod_ ? 0.0 : box_.streamingVelocityX(p_.y[i]);
     p_.vy[i] = 0.0;
     p_.vz[i] = 0.0;
   }
@@ -61,7 +59,7 @@ void System::setShearRate(double rate) {
   const double strain = box_.strain();
   box_ = LeesEdwardsBox(box_.length(), rate);
   box_.setStrain(strain);
-  for (std::size_t i = 0; i < p_.size(); ++i) p_.vx[i] = fluct[i] + box_.streamingVelocityX(p_.y[i]);
+  for (std::size_t i = 0; i < p_.size(); ++i) p_.vx[i] = fluct[i] + (sllod_ ? 0.0 : box_.streamingVelocityX(p_.y[i]));
 }
 
 // FIRE (Bitzek et al., PRL 97, 170201, 2006) on the elastic energy only, at zero strain, until the largest
@@ -152,80 +150,104 @@ void System::packState(double half_dt) {
   const double kick = half_dt / p_.mass;
   KernelParticle* __restrict out = packed_.data();
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i)
-    out[i] = {p_.x[i],
-              p_.y[i],
-              p_.z[i],
-              p_.radius[i],
-              p_.vx[i] + kick * p_.fx[i],
-              p_.vy[i] + kick * p_.fy[i],
-              p_.vz[i] + kick * p_.fz[i],
-              0.0};
+  for (std::size_t i = 0; i < n; ++i) {
+    // Lab-frame predicted velocity; for SLLOD the peculiar velocity plus the streaming profile.
+    const double vy = p_.vy[i] + kick * p_.fy[i];
+    const double vx = sllod_ ? p_.vx[i] + half_dt * (p_.fx[i] / p_.mass + box_.sllodAccelerationX(p_.vy[i])) +
+                                   box_.streamingVelocityX(p_.y[i])
+                             : p_.vx[i] + kick * p_.fx[i];
+    out[i] = {p_.x[i], p_.y[i], p_.z[i], p_.radius[i], vx, vy, p_.vz[i] + kick * p_.fz[i], 0.0};
+  }
+}
+
+template <bool Sllod>
+double System::drift(double dt) {
+  const std::size_t n = p_.size();
+  const double half = 0.5 * dt;
+  const double inv_m = 1.0 / p_.mass;
+  double max_disp2 = 0.0;
+  double* __restrict x = p_.x.data();
+  double* __restrict y = p_.y.data();
+  double* __restrict z = p_.z.data();
+  double* __restrict vx = p_.vx.data();
+  double* __restrict vy = p_.vy.data();
+  double* __restrict vz = p_.vz.data();
+  const double* __restrict fx = p_.fx.data();
+  const double* __restrict fy = p_.fy.data();
+  const double* __restrict fz = p_.fz.data();
+  const double* __restrict rad = p_.radius.data();
+  double* __restrict nax = p_.dx_na.data();
+  double* __restrict nay = p_.dy_na.data();
+  double* __restrict naz = p_.dz_na.data();
+  double* __restrict nlx = p_.dx_nl.data();
+  double* __restrict nly = p_.dy_nl.data();
+  double* __restrict nlz = p_.dz_nl.data();
+  std::int32_t* __restrict imx = p_.ix.data();
+  std::int32_t* __restrict imy = p_.iy.data();
+  std::int32_t* __restrict imz = p_.iz.data();
+  KernelParticle* __restrict out = packed_.data();
+  const LeesEdwardsBox& box = box_;
+#pragma omp parallel for schedule(static) reduction(max : max_disp2)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double ay = fy[i] * inv_m, az = fz[i] * inv_m;
+    const double ax = fx[i] * inv_m + (Sllod ? box.sllodAccelerationX(vy[i]) : 0.0);
+    const double hx = vx[i] + half * ax;
+    const double hy = vy[i] + half * ay;
+    const double hz = vz[i] + half * az;
+    const double y_mid = y[i] + half * hy;
+    // Nonaffine displacement over the straight drift: (lab velocity − streaming velocity at mid-step) dt.
+    const double ddx = (Sllod ? hx : hx - box.streamingVelocityX(y_mid)) * dt;
+    const double ddy = hy * dt;
+    const double ddz = hz * dt;
+    nax[i] += ddx;
+    nay[i] += ddy;
+    naz[i] += ddz;
+    nlx[i] += ddx;
+    nly[i] += ddy;
+    nlz[i] += ddz;
+    max_disp2 = std::max(max_disp2, nlx[i] * nlx[i] + nly[i] * nly[i] + nlz[i] * nlz[i]);
+    const double lab_hx = Sllod ? hx + box.streamingVelocityX(y_mid) : hx;
+    double px = x[i] + dt * lab_hx, py = y[i] + dt * hy, pz = z[i] + dt * hz;
+    double wx = hx;
+    if constexpr (Sllod)
+      box.wrapPeculiar(px, py, pz, imx[i], imy[i], imz[i]);
+    else
+      box.wrap(px, py, pz, wx, imx[i], imy[i], imz[i]);
+    x[i] = px;
+    y[i] = py;
+    z[i] = pz;
+    vx[i] = wx;
+    vy[i] = hy;
+    vz[i] = hz;
+    const double pred_x = Sllod ? wx + half * (fx[i] * inv_m + box.sllodAccelerationX(hy)) + box.streamingVelocityX(py)
+                                : wx + half * ax;
+    out[i] = {px, py, pz, rad[i], pred_x, hy + half * ay, hz + half * az, 0.0};
+  }
+  return max_disp2;
+}
+
+void System::closingSllodKick(double half_dt) {
+  // The kernel's fused kick added (dt/2) F_x/M; SLLOD adds the coupling (dt/2)(−γ̇ c_y) with c_y = v½_y.
+  // vy already holds v(t+dt)_y = v½_y + (dt/2) a_y, so recover v½_y from it.
+  const std::size_t n = p_.size();
+  const double inv_m = 1.0 / p_.mass;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double half_vy = p_.vy[i] - half_dt * p_.fy[i] * inv_m;
+    p_.vx[i] += half_dt * box_.sllodAccelerationX(half_vy);
+  }
 }
 
 ContactMeasures System::step(bool measure) {
-  const std::size_t n = p_.size();
-  const double dt = dt_;
-  const double half = 0.5 * dt;
-  const double inv_m = 1.0 / p_.mass;
-  box_.advance(dt);
-  double max_disp2 = 0.0;
-  {
-    double* __restrict x = p_.x.data();
-    double* __restrict y = p_.y.data();
-    double* __restrict z = p_.z.data();
-    double* __restrict vx = p_.vx.data();
-    double* __restrict vy = p_.vy.data();
-    double* __restrict vz = p_.vz.data();
-    const double* __restrict fx = p_.fx.data();
-    const double* __restrict fy = p_.fy.data();
-    const double* __restrict fz = p_.fz.data();
-    const double* __restrict rad = p_.radius.data();
-    double* __restrict nax = p_.dx_na.data();
-    double* __restrict nay = p_.dy_na.data();
-    double* __restrict naz = p_.dz_na.data();
-    double* __restrict nlx = p_.dx_nl.data();
-    double* __restrict nly = p_.dy_nl.data();
-    double* __restrict nlz = p_.dz_nl.data();
-    std::int32_t* __restrict imx = p_.ix.data();
-    std::int32_t* __restrict imy = p_.iy.data();
-    std::int32_t* __restrict imz = p_.iz.data();
-    KernelParticle* __restrict out = packed_.data();
-    const LeesEdwardsBox& box = box_;
-#pragma omp parallel for schedule(static) reduction(max : max_disp2)
-    for (std::size_t i = 0; i < n; ++i) {
-      const double ax = fx[i] * inv_m, ay = fy[i] * inv_m, az = fz[i] * inv_m;
-      const double hx = vx[i] + half * ax;
-      const double hy = vy[i] + half * ay;
-      const double hz = vz[i] + half * az;
-      const double y_mid = y[i] + half * hy;
-      const double ddx = (hx - box.streamingVelocityX(y_mid)) * dt;
-      const double ddy = hy * dt;
-      const double ddz = hz * dt;
-      nax[i] += ddx;
-      nay[i] += ddy;
-      naz[i] += ddz;
-      nlx[i] += ddx;
-      nly[i] += ddy;
-      nlz[i] += ddz;
-      max_disp2 = std::max(max_disp2, nlx[i] * nlx[i] + nly[i] * nly[i] + nlz[i] * nlz[i]);
-      double px = x[i] + dt * hx, py = y[i] + dt * hy, pz = z[i] + dt * hz;
-      double wx = hx;
-      box.wrap(px, py, pz, wx, imx[i], imy[i], imz[i]);
-      x[i] = px;
-      y[i] = py;
-      z[i] = pz;
-      vx[i] = wx;
-      vy[i] = hy;
-      vz[i] = hz;
-      out[i] = {px, py, pz, rad[i], wx + half * ax, hy + half * ay, hz + half * az, 0.0};
-    }
-  }
+  const double half = 0.5 * dt_;
+  box_.advance(dt_);
+  const double max_disp2 = sllod_ ? drift<true>(dt_) : drift<false>(dt_);
   if (list_.needsRebuild(max_disp2, box_)) {
     rebuildList();
     packState(half);
   }
   const ContactMeasures m = computeForcesPacked(packed_, p_, list_, box_, law_, measure, half);
+  if (sllod_) closingSllodKick(half);
   ++step_;
   return m;
 }

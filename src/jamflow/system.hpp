@@ -6,7 +6,10 @@
 //   a(t+dt) = F(r(t+dt), ṽ) / M
 //   v(t+dt) = v½ + (dt/2) a(t+dt)
 // Nonaffine displacement, exact for the straight drift: δr += (v½ − u_s(y_mid)) dt, y_mid = y + v½_y dt/2.
-// Boundary-driven shear: velocities are lab-frame; the box supplies all shear knowledge.
+// Boundary-driven shear (default): velocities are lab-frame; the box supplies all shear knowledge.
+// SLLOD (shear.driving = "sllod"): velocities are stored as peculiar velocities c,
+//   ṙ = c + u_s(y) e_x,  ċ = F/M − γ̇ c_y e_x   (the coupling term from the box, kicked with the force),
+//   and a boundary crossing shifts x only. The kernel always sees lab-frame predicted velocities.
 // One step is two passes over the particles: drift (+ prediction, packed for the kernel) and the force
 // kernel (+ the closing half kick, fused); a neighbour-list rebuild, when due, sits between them.
 #pragma once
@@ -52,13 +55,19 @@ class System {
   double time() const { return static_cast<double>(step_) * dt_; }
 
   // Fluctuation velocity of particle i.
-  double fluctuationVx(std::size_t i) const { return p_.vx[i] - box_.streamingVelocityX(p_.y[i]); }
+  double fluctuationVx(std::size_t i) const {
+    return sllod_ ? p_.vx[i] : p_.vx[i] - box_.streamingVelocityX(p_.y[i]);
+  }
+  bool peculiarVelocities() const { return sllod_; }
 
   // Checks the state for NaN/inf and overlaps beyond a diameter; throws NumericalError with a diagnosis.
   void checkHealth(double max_overlap) const;
 
  private:
   void rebuildList();
+  template <bool Sllod>
+  double drift(double dt);  // returns max |δr since build|²
+  void closingSllodKick(double half_dt);
   void relaxOverlaps(bool quiet);
 
   Config cfg_;
@@ -68,6 +77,7 @@ class System {
   HookeDashpot law_;
   double dt_ = 0.02;
   std::int64_t step_ = 0;
+  bool sllod_ = false;
   void packState(double half_dt);  // refresh packed_ from the state: positions and ṽ = v + half_dt F / M
   std::vector<KernelParticle> packed_;  // the force kernel's view of the state (positions, radius, ṽ)
 };
