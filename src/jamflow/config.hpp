@@ -33,7 +33,7 @@ struct Config {
   double dt = 0.02;
   double warmup_strain = 1.0;
   double strain = 2.0;
-  double skin = 0.3;
+  double skin = 0.2;
   // output
   double thermo_every = 0.01;
   double checkpoint_every = 0.5;

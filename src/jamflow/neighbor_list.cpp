@@ -12,7 +12,12 @@
 namespace jamflow {
 
 namespace {
-int wrapIndex(int c, int n) { return ((c % n) + n) % n; }
+// Periodic cell index; c is at most a few cells outside [0, n), so no integer division is needed.
+inline int wrapIndex(int c, int n) {
+  while (c < 0) c += n;
+  while (c >= n) c -= n;
+  return c;
+}
 }  // namespace
 
 void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
@@ -82,9 +87,10 @@ bool NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box) {
 #pragma omp parallel for schedule(static) reduction(max : overflow)
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t c = cell_of_[i];
-    const int cy0 = static_cast<int>((c / nc) % nc);
     const int cz0 = static_cast<int>(c / (nc * nc));
+    const int cy0 = static_cast<int>(c / nc) - cz0 * nc;
     std::uint32_t m = 0;
+    const std::uint32_t last_slot = stride_ - 1;
     std::uint32_t* out = index_.data() + i * stride_;
     for (int dzc = -1; dzc <= 1; ++dzc) {
       const int cz = wrapIndex(cz0 + dzc, nc);
@@ -107,10 +113,9 @@ bool NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box) {
             if (j == i) continue;
             double dx = px[i] - px[j], dy = py[i] - py[j], dz = pz[i] - pz[j];
             box.minImage(dx, dy, dz);
-            if (dx * dx + dy * dy + dz * dz < r_list_sq) {
-              if (m < stride_) out[m] = j;
-              ++m;
-            }
+            // Branch-free append (the distance test is unpredictable); an overflow regrows the stride.
+            out[std::min(m, last_slot)] = j;
+            m += static_cast<std::uint32_t>(dx * dx + dy * dy + dz * dz < r_list_sq);
           }
         }
       }
@@ -118,7 +123,7 @@ bool NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box) {
     count_[i] = std::min(m, stride_);
     overflow = std::max(overflow, m);
   }
-  if (overflow > stride_) {
+  if (overflow >= stride_) {  // a full slot row counts as overflow: its last slot was scratch
     if (overflow > kMaxNeighbors) {
       throw NumericalError(fmt::format(
           "neighbour-list overflow: a particle has {} neighbours within {:.3g} (limit {}); the packing has "
