@@ -35,7 +35,7 @@ class LeesEdwardsBox {
   // Velocity jump between a particle and its image one box up in y.
   double velocityJump() const { return rate_ * L_; }
 
-  // Advance the cumulative strain by γ̇ dt (call once per step, after the drift).
+  // Advance the cumulative strain by γ̇ dt (once per step, before the drift: wrapping needs Δ(t+dt)).
   void advance(double dt) { setStrain(strain_ + rate_ * dt); }
   void setStrain(double strain) {
     strain_ = strain;

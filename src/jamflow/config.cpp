@@ -84,7 +84,8 @@ std::string didYouMean(const std::string& key) {
     const std::string name = s.name;
     std::size_t d = editDistance(key, name);
     const std::string leaf = name.substr(name.find('.') + 1);
-    d = std::min(d, editDistance(key, leaf) + 1);
+    const std::string key_leaf = key.substr(key.find('.') + 1);  // whole key when it has no section
+    d = std::min(d, editDistance(key_leaf, leaf) + 1);
     if (d < best_d) {
       best_d = d;
       best = name;

@@ -227,15 +227,11 @@ double System::drift(double dt) {
 }
 
 void System::closingSllodKick(double half_dt) {
-  // The kernel's fused kick added (dt/2) F_x/M; SLLOD adds the coupling (dt/2)(−γ̇ c_y) with c_y = v½_y.
-  // vy already holds v(t+dt)_y = v½_y + (dt/2) a_y, so recover v½_y from it.
+  // The kernel's fused kick added (dt/2) F_x/M; SLLOD adds the coupling (dt/2)(−γ̇ c_y(t+dt)), and vy already
+  // holds c_y(t+dt) after that kick.
   const std::size_t n = p_.size();
-  const double inv_m = 1.0 / p_.mass;
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double half_vy = p_.vy[i] - half_dt * p_.fy[i] * inv_m;
-    p_.vx[i] += half_dt * box_.sllodAccelerationX(half_vy);
-  }
+  for (std::size_t i = 0; i < n; ++i) p_.vx[i] += half_dt * box_.sllodAccelerationX(p_.vy[i]);
 }
 
 ContactMeasures System::step(bool measure) {

@@ -1,1 +1,30 @@
-# unit tests
+# Unit, regression and physics tests of the engine (GoogleTest, discovered by CTest).
+#   jamflow_unit_tests     fast checks: box, force law, forces vs reference, neighbour list, config, golden files,
+#                          checkpoints (label "unit"). CTest names "unit.<Suite>.<Test>".
+#   jamflow_physics_tests  slower dynamical checks (label "physics"): exact two-body collision, momentum conservation, energy
+#                          balance and velocity profile in steady shear. CTest names "unit_physics.<Suite>.<Test>".
+# Tests run with OMP_NUM_THREADS=1 (small systems on a small shared machine run much faster single-threaded);
+# Forces.BitIdenticalForAnyThreadCount switches between 1, 2 and 3 threads itself.
+# Golden files live in golden/; regenerate them with JAMFLOW_REGEN_GOLDEN=1 (see test_golden.cpp).
+add_executable(jamflow_unit_tests
+  test_box.cpp
+  test_contact.cpp
+  test_forces.cpp
+  test_neighbor_list.cpp
+  test_config.cpp
+  test_golden.cpp
+  test_checkpoint.cpp
+)
+target_link_libraries(jamflow_unit_tests PRIVATE jamflow_core GTest::gtest_main jamflow_warnings)
+target_compile_definitions(jamflow_unit_tests PRIVATE JAMFLOW_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
+gtest_discover_tests(jamflow_unit_tests TEST_PREFIX "unit." DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES
+                     PROPERTIES LABELS unit TIMEOUT 60 ENVIRONMENT OMP_NUM_THREADS=1)
+
+add_executable(jamflow_physics_tests
+  test_collision.cpp
+  test_conservation.cpp
+  test_steady_shear.cpp
+)
+target_link_libraries(jamflow_physics_tests PRIVATE jamflow_core GTest::gtest_main jamflow_warnings)
+gtest_discover_tests(jamflow_physics_tests TEST_PREFIX "unit_physics." DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES
+                     PROPERTIES LABELS physics TIMEOUT 120 ENVIRONMENT OMP_NUM_THREADS=1)

@@ -1,0 +1,189 @@
+// Checkpoint: serializeCheckpoint/deserializeCheckpoint restores a System bit for bit (particles in storage order,
+// box strain, step count, neighbour list), continuing both gives identical trajectories and forces (boundary and
+// SLLOD driving), writeCheckpointFile streams the same bytes, and damaged files are refused with an InputError.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "jamflow/checkpoint.hpp"
+#include "jamflow/config.hpp"
+#include "jamflow/errors.hpp"
+#include "jamflow/system.hpp"
+#include "test_util.hpp"
+
+namespace jamflow {
+namespace {
+
+template <class T>
+bool bitEqual(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+bool bitEqual(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
+void expectSameState(System& a, System& b) {
+  Particles& pa = a.particles();
+  Particles& pb = b.particles();
+  const auto ra = pa.realArrays(), rb = pb.realArrays();
+  for (std::size_t k = 0; k < ra.size(); ++k) EXPECT_TRUE(bitEqual(*ra[k], *rb[k])) << "real array " << k;
+  const auto ia = pa.intArrays(), ib = pb.intArrays();
+  for (std::size_t k = 0; k < ia.size(); ++k) EXPECT_TRUE(bitEqual(*ia[k], *ib[k])) << "image array " << k;
+  EXPECT_TRUE(bitEqual(pa.id, pb.id));
+  EXPECT_EQ(a.stepCount(), b.stepCount());
+  EXPECT_TRUE(bitEqual(a.box().strain(), b.box().strain()));
+  EXPECT_TRUE(bitEqual(a.box().offset(), b.box().offset()));
+  const auto la = a.neighborList().state(), lb = b.neighborList().state();
+  EXPECT_EQ(la.stride, lb.stride);
+  EXPECT_TRUE(bitEqual(la.build_strain, lb.build_strain));
+  EXPECT_EQ(la.builds, lb.builds);
+  EXPECT_TRUE(bitEqual(la.count, lb.count));
+  EXPECT_TRUE(bitEqual(la.index, lb.index));
+}
+
+Config smallConfig(const char* driving = "boundary") {
+  Config cfg;
+  cfg.driving = driving;
+  cfg.n = 500;
+  cfg.phi = 0.639;
+  cfg.dispersity = "bi";
+  cfg.rate = 0.05;
+  cfg.dt = 0.02;
+  return cfg;
+}
+
+RunState sampleRunState(const Config& cfg) {
+  RunState run;
+  run.config_toml = cfg.toToml();
+  run.start_strain = 0.125;
+  run.samples.assign(3 * ThermoSample::kFields, 0.0);
+  for (std::size_t k = 0; k < run.samples.size(); ++k) run.samples[k] = 0.1 * static_cast<double>(k) - 1.0 / 3.0;
+  for (int l = 0; l < kLayers; ++l) run.layer_sum[l] = l * 1e-3 - 1.0 / 7.0;
+  run.layer_samples = 17;
+  run.thermo_bytes = 123456;
+  run.frames = 9;
+  run.wall_seconds = 3.25;
+  run.analysis = {1.0, -2.5, 1e-300};
+  return run;
+}
+
+class CheckpointRoundTrip : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(CheckpointRoundTrip, BitForBitAndContinuesIdentically) {
+  const Config cfg = smallConfig(GetParam());
+  System a(cfg);
+  // Random overlapping positions (no FIRE, to keep the test fast): the damped dynamics pushes the particles apart,
+  // so the list is rebuilt often.
+  Particles& p = a.particles();
+  const double L = a.box().length();
+  std::mt19937_64 rng(1);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.x[i] = test::uniform01(rng) * L;
+    p.y[i] = test::uniform01(rng) * L;
+    p.z[i] = test::uniform01(rng) * L;
+  }
+  a.setUniformShearVelocities();
+  for (std::size_t i = 0; i < p.size(); ++i) p.vy[i] += 0.05 * test::uniformPM(rng);
+  a.evaluateForces(false);
+  for (int s = 0; s < 157; ++s) a.step(s % 10 == 0);
+  ASSERT_GT(a.neighborList().builds(), 1u);
+  const RunState run = sampleRunState(cfg);
+  const std::string bytes = serializeCheckpoint(a, run);
+  EXPECT_EQ(checkpointConfig(bytes, "mem"), cfg.toToml());
+
+  System b(cfg);
+  RunState back;
+  deserializeCheckpoint(bytes, "mem", b, back);
+  expectSameState(a, b);
+  EXPECT_EQ(back.config_toml, run.config_toml);
+  EXPECT_TRUE(bitEqual(back.start_strain, run.start_strain));
+  EXPECT_TRUE(bitEqual(back.samples, run.samples));
+  EXPECT_EQ(0, std::memcmp(back.layer_sum.data(), run.layer_sum.data(), sizeof(run.layer_sum)));
+  EXPECT_EQ(back.layer_samples, run.layer_samples);
+  EXPECT_EQ(back.thermo_bytes, run.thermo_bytes);
+  EXPECT_EQ(back.frames, run.frames);
+  EXPECT_EQ(back.wall_seconds, run.wall_seconds);
+  EXPECT_TRUE(bitEqual(back.analysis, run.analysis));
+  // Serialising the restored system gives the same bytes, and so does the streamed file writer.
+  EXPECT_EQ(serializeCheckpoint(b, back), bytes);
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("jamflow_unit_ck_" + std::to_string(::getpid()) + "_" + GetParam() + ".bin"))
+                               .string();
+  writeCheckpointFile(path, a, run);
+  {
+    std::ifstream in(path, std::ios::binary);
+    const std::string on_disk((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(on_disk, bytes);
+  }
+  EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+  std::filesystem::remove(path);
+
+  // Continue both: identical trajectories, forces and measures (including list rebuilds on the way).
+  const std::size_t builds_before = a.neighborList().builds();
+  for (int s = 0; s < 300; ++s) {
+    const ContactMeasures ma = a.step(s % 7 == 0);
+    const ContactMeasures mb = b.step(s % 7 == 0);
+    ASSERT_TRUE(bitEqual(ma.dissipation, mb.dissipation)) << "step " << s;
+    ASSERT_TRUE(bitEqual(ma.elastic[3], mb.elastic[3]));
+  }
+  EXPECT_GT(a.neighborList().builds(), builds_before) << "the continuation should cross a rebuild";
+  expectSameState(a, b);
+  EXPECT_TRUE(bitEqual(a.particles().fx, b.particles().fx));
+  EXPECT_TRUE(bitEqual(a.particles().fz, b.particles().fz));
+}
+
+INSTANTIATE_TEST_SUITE_P(Driving, CheckpointRoundTrip, ::testing::Values("boundary", "sllod"),
+                         [](const ::testing::TestParamInfo<const char*>& pinfo) { return std::string(pinfo.param); });
+
+TEST(Checkpoint, DamagedFilesAreRefused) {
+  const Config cfg = smallConfig();
+  System a(cfg);
+  Particles& p = a.particles();
+  const double L = a.box().length();
+  std::mt19937_64 rng(3);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.x[i] = test::uniform01(rng) * L;
+    p.y[i] = test::uniform01(rng) * L;
+    p.z[i] = test::uniform01(rng) * L;
+  }
+  a.evaluateForces(false);
+  const std::string bytes = serializeCheckpoint(a, sampleRunState(cfg));
+  auto expectRefused = [&](const std::string& data, const char* what, System& into) {
+    RunState r;
+    try {
+      deserializeCheckpoint(data, "ck.bin", into, r);
+      ADD_FAILURE() << "no error for: " << what;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("ck.bin"), std::string::npos) << e.what();
+    }
+  };
+  System b(cfg);
+  std::string bad = bytes;
+  bad[bad.size() / 2] ^= 0x10;
+  expectRefused(bad, "checksum", b);
+  expectRefused(bytes.substr(0, bytes.size() - 5), "truncated", b);
+  expectRefused(bytes.substr(0, 10), "truncated", b);
+  bad = bytes;
+  bad[0] = 'X';
+  expectRefused(bad, "bad magic", b);
+  bad = bytes;
+  bad[8] = 9;  // format version 9
+  expectRefused(bad, "newer jamflow", b);
+  // A system of another size cannot take the state.
+  Config other = cfg;
+  other.n = 600;
+  System c(other);
+  expectRefused(bytes, "array length", c);
+  EXPECT_THROW(checkpointConfig(bytes.substr(0, bytes.size() - 1), "ck.bin"), InputError);
+}
+
+}  // namespace
+}  // namespace jamflow
