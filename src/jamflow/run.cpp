@@ -96,6 +96,10 @@ int runCommand(const RunOptions& opts) {
   if (opts.threads < 0) throw InputError(fmt::format("--threads {} must be >= 1", opts.threads));
   if (opts.threads > 0) omp_set_num_threads(opts.threads);
   const RunDirectory dir(opts.output_dir);
+  // Installed before the set-up so that a signal during start-up is honoured at the first step.
+  g_signal.store(0);
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
 
   // Resolve the configuration.
   Config cfg;
@@ -182,10 +186,6 @@ int runCommand(const RunOptions& opts) {
   if (!opts.resume) thermo.append(ThermoSample::csvHeader());
   TrajectoryWriter traj;
   if (snapshot_every > 0) traj.open(dir.path("trajectory.h5"), sys, opts.resume, state.frames);
-
-  g_signal.store(0);
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);
 
   const auto t0 = std::chrono::steady_clock::now();
   const double wall_before = state.wall_seconds;

@@ -1,0 +1,607 @@
+// `jamflow study` driver (see study.hpp): plan, dry run with a measured speed, chained execution with
+// concurrency and resume, analysis and figures.
+#include "jamflow/study/study.hpp"
+
+#include <fmt/format.h>
+#include <hdf5.h>
+#include <omp.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "jamflow/errors.hpp"
+#include "jamflow/files.hpp"
+#include "jamflow/run.hpp"
+#include "jamflow/study/analysis.hpp"
+#include "jamflow/study/json.hpp"
+#include "jamflow/study/study_config.hpp"
+
+namespace fs = std::filesystem;
+
+namespace jamflow::study {
+
+namespace {
+
+// ------------------------------------------------------------------------------------------------ signals
+// runCommand installs its own SIGINT/SIGTERM handler at every start (and resets its flag). Between points the
+// study installs this handler, which records the signal and forwards it to the run handler (so concurrently
+// running points still see it), and checks the flag before starting the next point.
+using SignalHandler = void (*)(int);
+std::atomic<int> g_study_signal{0};
+std::atomic<SignalHandler> g_run_handler{nullptr};
+
+extern "C" void studyOnSignal(int sig) {
+  g_study_signal.store(sig);
+  if (SignalHandler h = g_run_handler.load()) h(sig);
+}
+
+void installStudyHandler() {
+  for (int sig : {SIGINT, SIGTERM}) {
+    const SignalHandler prev = std::signal(sig, studyOnSignal);
+    if (prev != studyOnSignal && prev != SIG_DFL && prev != SIG_IGN && prev != SIG_ERR) g_run_handler.store(prev);
+  }
+}
+
+// ------------------------------------------------------------------------------------------------- status
+enum class Status { New, Done, Extend, Partial, Stale };
+
+const char* statusName(Status s) {
+  switch (s) {
+    case Status::New: return "to run";
+    case Status::Done: return "done";
+    case Status::Extend: return "extend";
+    case Status::Partial: return "partial";
+    case Status::Stale: return "restart";
+  }
+  return "?";
+}
+
+struct PointState {
+  Status status = Status::New;
+  std::int64_t steps_done = 0;  // steps already made (partial/extend)
+};
+
+std::string pathIn(const std::string& dir, const std::string& rel) { return (fs::path(dir) / rel).string(); }
+
+// Last step recorded in a thermo.csv (0 when unreadable).
+std::int64_t lastThermoStep(const std::string& path) {
+  std::ifstream in(path);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (!line.empty() && line[0] >= '0' && line[0] <= '9') last = line;
+  if (last.empty()) return 0;
+  return static_cast<std::int64_t>(std::atof(last.substr(0, last.find(',')).c_str()));
+}
+
+// Status of a point directory; throws InputError when it holds a run of different physics.
+PointState pointState(const std::string& dir, const StudyPoint& p) {
+  PointState st;
+  const std::string pdir = pathIn(dir, p.dir);
+  if (!fs::exists(pdir)) return st;
+  if (!fs::is_directory(pdir)) throw InputError(fmt::format("'{}' exists and is not a directory", pdir));
+  const std::string cfg_path = pathIn(pdir, "config.toml");
+  const bool has_ckpt = fileExists(pathIn(pdir, "checkpoint.bin")) || fileExists(pathIn(pdir, "checkpoint.prev.bin"));
+  if (fileExists(cfg_path)) {
+    const Config stored = loadConfigFile(cfg_path);
+    if (const std::string key = p.config.firstPhysicsDifference(stored); !key.empty())
+      throw InputError(fmt::format("point '{}' holds a run with a different {} than this study asks for: use a new "
+                                   "output directory (or remove that point directory)",
+                                   pdir, key));
+    if (fileExists(pathIn(pdir, "summary.json"))) {
+      if (stored.strain + 1e-12 >= p.strain || !has_ckpt) {
+        st.status = Status::Done;
+        return st;
+      }
+      st.status = Status::Extend;
+      PointResult r;
+      readPointSummary(pdir, r);
+      st.steps_done = std::isfinite(r.steps) ? static_cast<std::int64_t>(r.steps) : 0;
+      return st;
+    }
+  }
+  if (has_ckpt && fileExists(cfg_path)) {
+    st.status = Status::Partial;
+    st.steps_done = lastThermoStep(pathIn(pdir, "thermo.csv"));
+    return st;
+  }
+  st.status = fs::is_empty(pdir) ? Status::New : Status::Stale;
+  return st;
+}
+
+std::string formatDuration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  if (s < 60) return fmt::format("{:.0f} s", s);
+  if (s < 3600) return fmt::format("{:.0f} min {:02.0f} s", std::floor(s / 60), std::fmod(s, 60));
+  if (s < 86400 * 2) return fmt::format("{:.0f} h {:02.0f} min", std::floor(s / 3600), std::fmod(s / 60, 60));
+  if (s < 86400 * 365) return fmt::format("{:.1f} days", s / 86400);
+  return fmt::format("{:.1f} years", s / (86400 * 365.25));
+}
+
+// -------------------------------------------------------------------------------------------------- speed
+struct SpeedModel {
+  std::map<std::int64_t, double> ns;  // N → ns per particle-step (whole step loop, with sampling and output)
+  double init_ns_per_particle = NAN;  // start-up (random packing + FIRE) per particle
+  std::string source;
+  double at(std::int64_t n) const {
+    if (ns.empty()) return NAN;
+    auto hi = ns.lower_bound(n);
+    if (hi == ns.end()) return std::prev(hi)->second;
+    if (hi->first == n || hi == ns.begin()) return hi->second;
+    auto lo = std::prev(hi);
+    const double f = std::log(static_cast<double>(n) / static_cast<double>(lo->first)) /
+                     std::log(static_cast<double>(hi->first) / static_cast<double>(lo->first));
+    return std::exp(std::log(lo->second) + f * (std::log(hi->second) - std::log(lo->second)));
+  }
+};
+
+// A short run at size n (fresh temporary directory): the speed of the whole step loop and of the start-up.
+void calibrate(const StudySpec& spec, std::int64_t n, int threads, SpeedModel& model) {
+  const Config& b = spec.base;
+  const double rate = spec.rates.front();
+  const std::int64_t steps = std::clamp<std::int64_t>(static_cast<std::int64_t>(3e7 / static_cast<double>(n)), 100, 2000);
+  const double strain = static_cast<double>(steps) * rate * b.dt;
+  const std::string tmp_root = fs::temp_directory_path().string() + "/jamflow-calibrate-XXXXXX";
+  std::vector<char> buf(tmp_root.begin(), tmp_root.end());
+  buf.push_back('\0');
+  char* made = ::mkdtemp(buf.data());
+  if (!made) throw InputError("cannot create a temporary directory for the speed calibration");
+  const std::string tmp = made;
+  RunOptions ro;
+  ro.output_dir = tmp + "/run";
+  ro.threads = threads;
+  ro.quiet = true;
+  const std::string base_path = tmp + "/base.toml";
+  writeFileAtomically(base_path, spec.base_toml);
+  ro.config_path = base_path;
+  ro.overrides = {fmt::format("system.n={}", n), fmt::format("system.seed={}", spec.seeds.front()),
+                  fmt::format("shear.rate={:.17g}", rate), "run.warmup_strain=0", fmt::format("run.strain={:.17g}", strain),
+                  fmt::format("output.thermo_every={:.17g}", std::max(b.thermo_every, rate * b.dt)),
+                  "output.checkpoint_every=0", "output.snapshot_every=0"};
+  std::fprintf(stderr, "jamflow study: measuring the speed at N = %lld with %d thread%s (%lld steps)...\n",
+               static_cast<long long>(n), threads, threads == 1 ? "" : "s", static_cast<long long>(steps));
+  const auto t0 = std::chrono::steady_clock::now();
+  int rc = 0;
+  try {
+    rc = runCommand(ro);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  PointResult r;
+  const bool ok = rc == 0 && readPointSummary(ro.output_dir, r);
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  if (!ok) throw InputError(fmt::format("speed calibration at N = {} did not finish (exit {})", n, rc));
+  const double loop = r.wall_seconds;
+  model.ns[n] = loop / (static_cast<double>(steps) * static_cast<double>(n)) * 1e9;
+  const double init = std::max(0.0, total - loop) / static_cast<double>(n) * 1e9;
+  model.init_ns_per_particle = std::isfinite(model.init_ns_per_particle) ? std::max(model.init_ns_per_particle, init) : init;
+}
+
+SpeedModel buildSpeedModel(const StudySpec& spec, const std::string& dir, int threads, double given_ns) {
+  SpeedModel m;
+  if (given_ns > 0) {
+    for (auto n : spec.sizes) m.ns[n] = given_ns;
+    m.init_ns_per_particle = 4000.0 * given_ns;  // FIRE start-up: a few thousand force evaluations
+    m.source = fmt::format("--speed {:g} ns/particle-step (start-up assumed 4000 particle-steps per particle)", given_ns);
+    return m;
+  }
+  // Existing finished points of this study.
+  std::map<std::int64_t, std::vector<double>> same, any;
+  for (const auto& p : spec.points) {
+    const std::string pdir = pathIn(dir, p.dir);
+    PointResult r;
+    try {
+      if (!readPointSummary(pdir, r)) continue;
+    } catch (const InputError&) {
+      continue;
+    }
+    if (!(r.wall_seconds > 0 && r.steps > 0)) continue;
+    const double ns = r.wall_seconds / (r.steps * static_cast<double>(p.n)) * 1e9;
+    const std::string js = readFile(pathIn(pdir, "summary.json"));
+    const double t = Json::parse(js, pdir).numberAt("threads");
+    any[p.n].push_back(ns);
+    if (t == threads) same[p.n].push_back(ns);
+  }
+  std::vector<std::int64_t> missing;
+  int from_existing = 0;
+  for (auto n : spec.sizes) {
+    auto& v = !same[n].empty() ? same[n] : any[n];
+    if (v.empty()) {
+      missing.push_back(n);
+      continue;
+    }
+    std::sort(v.begin(), v.end());
+    m.ns[n] = v[v.size() / 2];
+    ++from_existing;
+  }
+  std::string src;
+  if (from_existing > 0) src = fmt::format("median wall time per particle-step of the finished points ({} size{})",
+                                           from_existing, from_existing == 1 ? "" : "s");
+  if (!missing.empty()) {
+    std::sort(missing.begin(), missing.end());
+    std::vector<std::int64_t> cal = {missing.front()};
+    if (missing.back() != missing.front()) cal.push_back(missing.back());
+    SpeedModel measured;
+    for (auto n : cal) calibrate(spec, n, threads, measured);
+    for (auto n : missing) m.ns[n] = measured.at(n);
+    m.init_ns_per_particle = measured.init_ns_per_particle;
+    std::string sizes;
+    for (auto n : cal) sizes += fmt::format("{}{} ({:.0f} ns)", sizes.empty() ? "" : ", ", n, measured.ns[n]);
+    src += fmt::format("{}calibration runs of this build at N = {}{}", src.empty() ? "" : "; ", sizes,
+                       cal.size() < missing.size() ? " (log-log interpolation between them)" : "");
+  }
+  if (!std::isfinite(m.init_ns_per_particle)) m.init_ns_per_particle = 4000.0 * m.at(spec.sizes.front());
+  m.source = src;
+  return m;
+}
+
+// Longest-processing-time assignment of chain costs to `jobs` workers; returns the makespan.
+double makespan(std::vector<double> costs, int jobs) {
+  std::sort(costs.rbegin(), costs.rend());
+  std::vector<double> load(static_cast<std::size_t>(std::max(1, jobs)), 0.0);
+  for (double c : costs) *std::min_element(load.begin(), load.end()) += c;
+  return *std::max_element(load.begin(), load.end());
+}
+
+int totalThreads(int requested) {
+  if (requested > 0) return requested;
+  if (const char* env = std::getenv("OMP_NUM_THREADS"); env && std::atoi(env) > 0) return std::atoi(env);
+  return std::max(1, omp_get_num_procs());
+}
+
+// ----------------------------------------------------------------------------------------------- figures
+// Debian's interpreter first (the figure dependencies are Debian packages), then whatever python3 is on PATH.
+std::string pythonInterpreter() {
+  if (const char* env = std::getenv("JAMFLOW_PYTHON"); env && *env) return env;
+  if (fileExists("/usr/bin/python3")) return "/usr/bin/python3";
+  return "python3";
+}
+
+std::string shellQuote(const std::string& s);
+
+bool pythonHasMatplotlib(const std::string& python) {
+  const std::string cmd = shellQuote(python) + " -c 'import matplotlib' >/dev/null 2>&1";
+  return std::system(cmd.c_str()) == 0;
+}
+
+std::string shellQuote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+}  // namespace
+
+std::string findFiguresScript(const std::string& hint) {
+  if (!hint.empty()) return fileExists(hint) ? hint : "";
+  if (const char* env = std::getenv("JAMFLOW_FIGURES"); env && fileExists(env)) return env;
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    fs::path d = exe.parent_path();
+    for (int up = 0; up < 5 && !d.empty(); ++up, d = d.parent_path()) {
+      const fs::path cand = d / "scripts" / "figures.py";
+      if (fs::exists(cand, ec)) return cand.string();
+      if (d == d.parent_path()) break;
+    }
+  }
+  const fs::path cwd = fs::current_path(ec) / "scripts" / "figures.py";
+  if (!ec && fs::exists(cwd, ec)) return cwd.string();
+  return "";
+}
+
+int studyCommand(const StudyOptions& opts) {
+  if (opts.study_path.empty()) throw InputError("missing study file: jamflow study STUDY.toml -o DIR");
+  if (opts.output_dir.empty()) throw InputError("missing output directory: use -o DIR");
+  if (opts.jobs < 1) throw InputError(fmt::format("--jobs {} must be >= 1", opts.jobs));
+  if (opts.threads < 0) throw InputError(fmt::format("--threads {} must be >= 1", opts.threads));
+  if (opts.speed_ns < 0) throw InputError(fmt::format("--speed {} must be > 0", opts.speed_ns));
+  const StudySpec spec = loadStudyFile(opts.study_path);
+  const std::string dir = opts.output_dir;
+
+  const int total = totalThreads(opts.threads);
+  int jobs = std::min<int>(opts.jobs, static_cast<int>(spec.chains.size()));
+  if (jobs > total) {
+    std::fprintf(stderr, "jamflow study: --jobs %d exceeds the %d available threads; using %d jobs\n", opts.jobs, total,
+                 total);
+    jobs = total;
+  }
+  if (jobs > 1 && spec.base.snapshot_every > 0) {
+    hbool_t ts = 0;
+    H5is_library_threadsafe(&ts);
+    if (!ts) {
+      std::fprintf(stderr, "jamflow study: this HDF5 library is not thread-safe; running one job at a time\n");
+      jobs = 1;
+    }
+  }
+  const int threads = std::max(1, total / jobs);
+
+  const bool exists = fs::exists(dir);
+  if (exists && !fs::is_directory(dir)) throw InputError(fmt::format("output '{}' exists and is not a directory", dir));
+  if (exists && !opts.resume && !opts.dry_run && !fs::is_empty(dir))
+    throw InputError(fmt::format("output directory '{}' exists: use --resume to continue that study (finished points "
+                                 "are kept), or choose a new directory",
+                                 dir));
+
+  // States of all points (also checks that existing point directories belong to this study).
+  std::vector<PointState> states(spec.points.size());
+  if (exists)
+    for (std::size_t i = 0; i < spec.points.size(); ++i) states[i] = pointState(dir, spec.points[i]);
+
+  // ---------------------------------------------------------------------------------------------- dry run
+  if (opts.dry_run) {
+    const SpeedModel speed = buildSpeedModel(spec, dir, threads, opts.speed_ns);
+    std::printf("jamflow study %s -o %s: %zu points in %zu chains (sizes x seeds), rates high -> low\n",
+                opts.study_path.c_str(), dir.c_str(), spec.points.size(), spec.chains.size());
+    std::printf("%-30s %8s %9s %8s %8s %12s %12s %8s %14s\n", "point", "N", "rate", "warmup", "strain", "steps",
+                "part.-steps", "status", "est. time");
+    std::vector<double> chain_cost(spec.chains.size(), 0.0);
+    double all_ps = 0.0, left_ps = 0.0;
+    for (std::size_t i = 0; i < spec.points.size(); ++i) {
+      const StudyPoint& p = spec.points[i];
+      const std::int64_t steps = p.steps();
+      std::int64_t left = steps;
+      if (states[i].status == Status::Done) left = 0;
+      if (states[i].status == Status::Partial || states[i].status == Status::Extend)
+        left = std::max<std::int64_t>(0, steps - states[i].steps_done);
+      const double ps = static_cast<double>(steps) * static_cast<double>(p.n);
+      const double left_p = static_cast<double>(left) * static_cast<double>(p.n);
+      double t = left_p * speed.at(p.n) * 1e-9;
+      if (p.position == 0 && (states[i].status == Status::New || states[i].status == Status::Stale))
+        t += speed.init_ns_per_particle * static_cast<double>(p.n) * 1e-9;
+      chain_cost[static_cast<std::size_t>(p.chain)] += t;
+      all_ps += ps;
+      left_ps += left_p;
+      std::printf("%-30s %8lld %9s %8.3g %8.3g %12.4g %12.4g %8s %14s\n", p.dir.c_str(), static_cast<long long>(p.n),
+                  rateLabel(p.rate).c_str(), p.warmup_strain, p.strain, static_cast<double>(steps), ps,
+                  statusName(states[i].status), formatDuration(t).c_str());
+    }
+    const double wall = makespan(chain_cost, jobs);
+    double cpu = 0.0;
+    for (double c : chain_cost) cpu += c;
+    std::printf("speed: %s\n", speed.source.c_str());
+    for (const auto& [n, ns] : speed.ns)
+      std::printf("  N = %-8lld %8.1f ns per particle-step with %d thread%s\n", static_cast<long long>(n), ns, threads,
+                  threads == 1 ? "" : "s");
+    std::printf("total: %.4g particle-steps (%.4g remaining); estimated wall time %s with --jobs %d (%d thread%s "
+                "each); sum over chains %s\n",
+                all_ps, left_ps, formatDuration(wall).c_str(), jobs, threads, threads == 1 ? "" : "s",
+                formatDuration(cpu).c_str());
+    return 0;
+  }
+
+  // ---------------------------------------------------------------------------------------------- execute
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(fmt::format("cannot create output directory '{}': {}", dir, ec.message()));
+  writeFileAtomically(pathIn(dir, "study.toml"), spec.text);
+  const std::string base_path = pathIn(dir, "base-config.toml");
+  writeFileAtomically(base_path, spec.base_toml);
+
+  // Chains, longest first (particle-steps as the cost).
+  std::vector<std::size_t> order(spec.chains.size());
+  std::vector<double> cost(spec.chains.size(), 0.0);
+  for (std::size_t c = 0; c < spec.chains.size(); ++c) {
+    order[c] = c;
+    for (int pi : spec.chains[c].points) cost[c] += spec.points[static_cast<std::size_t>(pi)].particleSteps();
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
+
+  std::mutex log_mutex;
+  auto log = [&](const std::string& s) {
+    if (opts.quiet) return;
+    std::lock_guard<std::mutex> lock(log_mutex);
+    std::fprintf(stderr, "%s\n", s.c_str());
+  };
+  const std::size_t npoints = spec.points.size();
+  std::atomic<int> completed{0};
+  std::atomic<bool> stop{false};
+  std::atomic<int> interrupt_rc{0};
+  std::atomic<int> failed_chains{0};
+  std::atomic<std::size_t> next_chain{0};
+  std::exception_ptr first_error;
+  std::mutex error_mutex;
+
+  // The handlers of the caller are restored when the points are done (or on an exception).
+  struct RestoreSignals {
+    SignalHandler old_int = std::signal(SIGINT, studyOnSignal);
+    SignalHandler old_term = std::signal(SIGTERM, studyOnSignal);
+    bool done = false;
+    void restore() {
+      if (done) return;
+      std::signal(SIGINT, old_int == SIG_ERR ? SIG_DFL : old_int);
+      std::signal(SIGTERM, old_term == SIG_ERR ? SIG_DFL : old_term);
+      done = true;
+    }
+    ~RestoreSignals() { restore(); }
+  } restore_signals;
+  g_study_signal.store(0);
+  installStudyHandler();
+  log(fmt::format("jamflow study: {} points in {} chains -> {}  ({} job{}, {} thread{} each)", npoints, spec.chains.size(),
+                  dir, jobs, jobs == 1 ? "" : "s", threads, threads == 1 ? "" : "s"));
+  const auto t_start = std::chrono::steady_clock::now();
+
+  // A signal that arrives while a point is still starting up (before its run loop installed the run handler,
+  // which also clears the run's flag) would otherwise be noticed only when that point ends: keep forwarding it
+  // to the run handler until every worker has stopped.
+  std::atomic<bool> workers_done{false};
+  std::thread monitor([&] {
+    while (!workers_done.load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      if (const int sig = g_study_signal.load(); sig != 0) {
+        installStudyHandler();  // also picks up the handler of a run that has started since
+        if (SignalHandler h = g_run_handler.load()) h(sig);
+      }
+    }
+  });
+
+  auto worker = [&]() {
+    while (!stop.load()) {
+      const std::size_t ci = next_chain.fetch_add(1);
+      if (ci >= order.size()) return;
+      const StudyChain& chain = spec.chains[order[ci]];
+      for (int pi : chain.points) {
+        if (stop.load()) return;
+        const StudyPoint& p = spec.points[static_cast<std::size_t>(pi)];
+        PointState st;
+        try {
+          st = pointState(dir, p);
+        } catch (const std::exception& e) {
+          std::lock_guard<std::mutex> lock(error_mutex);
+          if (!first_error) first_error = std::make_exception_ptr(InputError(e.what()));
+          stop.store(true);
+          return;
+        }
+        if (st.status == Status::Done) {
+          const int k = completed.fetch_add(1) + 1;
+          log(fmt::format("[{}/{}] {}: finished earlier, kept", k, npoints, p.dir));
+          continue;
+        }
+        RunOptions ro;
+        ro.config_path = base_path;
+        ro.output_dir = pathIn(dir, p.dir);
+        ro.overrides = p.overrides;
+        ro.threads = threads;
+        ro.quiet = opts.quiet || jobs > 1;
+        if (st.status == Status::Partial || st.status == Status::Extend) {
+          ro.resume = true;
+        } else {
+          ro.force = st.status == Status::Stale;
+          if (!p.from_dir.empty()) ro.from_dir = pathIn(dir, p.from_dir);
+        }
+        const char* what = st.status == Status::Partial  ? "resuming from its checkpoint"
+                           : st.status == Status::Extend ? "extending to the longer strain"
+                           : st.status == Status::Stale  ? "restarting (no checkpoint)"
+                           : p.from_dir.empty()          ? "starting from a random packing"
+                                                         : "starting from the previous rate";
+        log(fmt::format("[start] {}: {} steps, {}", p.dir, p.steps(), what));
+        installStudyHandler();
+        if (const int sig = g_study_signal.load(); sig != 0) {
+          interrupt_rc.store(128 + sig);
+          stop.store(true);
+          return;
+        }
+        const auto t0 = std::chrono::steady_clock::now();
+        int rc = 0;
+        try {
+          std::filesystem::create_directories(fs::path(ro.output_dir).parent_path());
+          rc = runCommand(ro);
+        } catch (const NumericalError& e) {
+          failed_chains.fetch_add(1);
+          log(fmt::format("jamflow study: {}: numerical failure: {}; the rest of the N = {}, seed {} chain is skipped "
+                          "(the last good checkpoint is kept)",
+                          p.dir, e.what(), chain.n, chain.seed));
+          break;
+        } catch (const std::exception& e) {
+          std::lock_guard<std::mutex> lock(error_mutex);
+          if (!first_error) first_error = std::make_exception_ptr(InputError(fmt::format("point {}: {}", p.dir, e.what())));
+          stop.store(true);
+          return;
+        }
+        if (rc != 0) {
+          interrupt_rc.store(rc);
+          stop.store(true);
+          return;
+        }
+        const int k = completed.fetch_add(1) + 1;
+        // A finished point keeps its final checkpoint.bin (the next rate starts from it, --resume can extend
+        // it); the backup of the one before is no longer needed (with the dynamics state it is large).
+        std::error_code rm_ec;
+        fs::remove(pathIn(ro.output_dir, "checkpoint.prev.bin"), rm_ec);
+        PointResult r;
+        readPointSummary(ro.output_dir, r);
+        log(fmt::format("[{}/{}] {}: done in {:.1f} s: S = {:.5g} +- {:.2g}, P = {:.5g}, T = {:.4g}, z = {:.4g}",
+                        k, npoints, p.dir,
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), r.S, r.S_err, r.P,
+                        r.T, r.z));
+      }
+    }
+  };
+  try {
+    if (jobs == 1) {
+      worker();
+    } else {
+      std::vector<std::thread> pool;
+      for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
+      for (auto& t : pool) t.join();
+    }
+  } catch (...) {
+    workers_done.store(true);
+    monitor.join();
+    throw;
+  }
+  workers_done.store(true);
+  monitor.join();
+  restore_signals.restore();
+  if (first_error) std::rethrow_exception(first_error);
+  int rc = interrupt_rc.load();
+  if (rc == 0 && g_study_signal.load() != 0) rc = 128 + g_study_signal.load();
+  if (rc != 0) {
+    std::fprintf(stderr,
+                 "jamflow study: interrupted (%d of %zu points finished); continue with: jamflow study %s -o %s "
+                 "--resume\n",
+                 completed.load(), npoints, opts.study_path.c_str(), dir.c_str());
+    return rc;
+  }
+
+  // ----------------------------------------------------------------------------------------------- analyse
+  const StudyAnalysis a = analyseStudy(dir, spec);
+  writeFileAtomically(pathIn(dir, "summary.csv"), a.summary_csv);
+  writeFileAtomically(pathIn(dir, "exponents.json"), a.exponents_json);
+  for (const auto& n : a.notes) log("jamflow study: note: " + n);
+  {
+    const Json ex = Json::parse(a.exponents_json, "exponents.json");
+    std::string line;
+    for (const char* k : {"inv_delta_S", "inv_delta_P", "y_T", "beta", "y_D", "alpha", "z", "inv_y_S", "inv_y_P",
+                          "inv_y_rate"}) {
+      const Json* e = ex.find(k);
+      const double v = e ? e->numberAt("value") : NAN, er = e ? e->numberAt("err") : NAN;
+      line += std::isfinite(v) ? fmt::format("  {} = {:.3f}{}", k, v, std::isfinite(er) ? fmt::format(" +- {:.3f}", er) : "")
+                               : fmt::format("  {} = n/a", k);
+    }
+    log("jamflow study: exponents:" + line);
+  }
+  log(fmt::format("jamflow study: {} points finished ({} in this session); wrote {} and {}", a.points.size(),
+                  formatDuration(std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()),
+                  pathIn(dir, "summary.csv"), pathIn(dir, "exponents.json")));
+
+  if (!opts.no_figures) {
+    const std::string script = findFiguresScript(opts.figures_script);
+    if (script.empty()) {
+      log("jamflow study: note: scripts/figures.py not found (set JAMFLOW_FIGURES=/path/to/figures.py); no figures");
+    } else if (const std::string py = pythonInterpreter(); !pythonHasMatplotlib(py)) {
+      log("jamflow study: note: " + py + " with matplotlib is not available; no figures (install python3-matplotlib "
+          "and run: python3 " + script + " " + dir + ")");
+    } else {
+      const std::string cmd = shellQuote(py) + " " + shellQuote(script) + " " + shellQuote(dir);
+      const int frc = std::system(cmd.c_str());
+      if (frc != 0)
+        log(fmt::format("jamflow study: note: the figure script failed (exit {}); rerun: {}", frc, cmd));
+      else
+        log("jamflow study: figures in " + pathIn(dir, "figures"));
+    }
+  }
+  if (failed_chains.load() > 0) {
+    std::fprintf(stderr, "jamflow study: %d chain%s stopped on a numerical failure (exit 3)\n", failed_chains.load(),
+                 failed_chains.load() == 1 ? "" : "s");
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace jamflow::study
