@@ -3,8 +3,10 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <new>
+#include <string>
 
 #include "commands.hpp"
 #include "jamflow/errors.hpp"
@@ -17,6 +19,14 @@ int main(int argc, char** argv) {
   jamflow::cli::registerRun(app, action);
   jamflow::cli::registerAnalyze(app, action);
   jamflow::cli::registerStudy(app, action);
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string cmd = argv[1];
+    if (cmd != "run" && cmd != "analyze" && cmd != "study") {
+      std::fprintf(stderr, "jamflow: error: unknown command '%s' (commands: run, analyze, study; see jamflow --help)\n",
+                   cmd.c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -29,20 +39,27 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "jamflow: error: %s\n", e.what());
     return 2;
   }
+  // Error paths end with std::_Exit: every result file is already synced or closed by then, and skipping the
+  // atexit handlers keeps a library whose file failed mid-write (HDF5 on a full disk) from crashing at exit.
+  auto fail = [](int code) {
+    std::fflush(stderr);
+    std::fflush(stdout);
+    std::_Exit(code);
+  };
   try {
     if (action) return action();
   } catch (const jamflow::InputError& e) {
     std::fprintf(stderr, "jamflow: error: %s\n", e.what());
-    return 2;
+    fail(2);
   } catch (const jamflow::NumericalError& e) {
     std::fprintf(stderr, "jamflow: numerical failure: %s (the last good checkpoint is kept)\n", e.what());
-    return 3;
+    fail(3);
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "jamflow: error: out of memory\n");
-    return 2;
+    fail(2);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "jamflow: error: %s\n", e.what());
-    return 2;
+    fail(2);
   }
   return 0;
 }

@@ -18,5 +18,6 @@ add_library(jamflow_core STATIC
 )
 target_include_directories(jamflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(jamflow_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-target_link_libraries(jamflow_core PUBLIC OpenMP::OpenMP_CXX fmt::fmt PkgConfig::TOMLPP ${HDF5_C_LIBRARIES}
+find_package(ZLIB REQUIRED)  # PNG pictures of the m_i field (analysis/picture.cpp)
+target_link_libraries(jamflow_core PUBLIC OpenMP::OpenMP_CXX fmt::fmt PkgConfig::TOMLPP ${HDF5_C_LIBRARIES} ZLIB::ZLIB
                       PRIVATE jamflow_warnings)

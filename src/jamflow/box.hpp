@@ -14,6 +14,7 @@
 // Everything is inline: minImage sits in the innermost force loop.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #if defined(__AVX2__)
@@ -128,26 +129,28 @@ class LeesEdwardsBox {
       if constexpr (Jump) vx += velocityJump();
       --iy;
     }
-    // A pathological step could move more than one box; fall back to repeated wrapping.
-    while (y >= L_ || y < 0.0) {
+    // A pathological (blown-up) step can move more than one box: shift by whole boxes at once.
+    if (y >= L_ || y < 0.0) {
       if (!std::isfinite(y)) return;
-      const double s = y >= L_ ? 1.0 : -1.0;
+      const double s = std::floor(y * inv_L_);
       y -= s * L_;
+      if (y >= L_) y -= L_;
+      if (y < 0.0) y = 0.0;
       x -= s * offset_;
       if constexpr (Jump) vx -= s * velocityJump();
-      iy += static_cast<std::int32_t>(s);
+      iy += static_cast<std::int32_t>(std::clamp(s, -1e9, 1e9));
     }
     wrapPlain(x, ix);
     wrapPlain(z, iz);
   }
 
   void wrapPlain(double& c, std::int32_t& image) const {
-    if (c >= L_ || c < 0.0) {
+    if ((c >= L_ || c < 0.0) && std::isfinite(c)) {
       const double shift = std::floor(c * inv_L_);
       c -= shift * L_;
       if (c >= L_) c -= L_;  // rounding at the upper edge
       if (c < 0.0) c = 0.0;
-      image += static_cast<std::int32_t>(shift);
+      image += static_cast<std::int32_t>(std::clamp(shift, -1e9, 1e9));
     }
   }
 

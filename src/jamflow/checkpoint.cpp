@@ -66,9 +66,9 @@ class Reader {
   void vec(std::vector<T>& v, std::size_t expected = SIZE_MAX) {
     const auto n = pod<std::uint64_t>();
     if (expected != SIZE_MAX && n != expected) fail("array length does not match the configuration");
-    need(n * sizeof(T));
+    if (n > (size - pos) / sizeof(T)) fail("an array is longer than the payload (corrupt length)");
     v.resize(n);
-    std::memcpy(v.data(), data + pos, n * sizeof(T));
+    if (n > 0) std::memcpy(v.data(), data + pos, n * sizeof(T));
     pos += n * sizeof(T);
   }
   std::string str() {
@@ -101,12 +101,15 @@ Reader openPayload(const std::string& bytes, const std::string& path) {
   std::uint64_t payload;
   std::uint32_t crc;
   std::memcpy(&version, bytes.data() + 8, 4);
+  std::uint32_t reserved;
+  std::memcpy(&reserved, bytes.data() + 12, 4);
   std::memcpy(&payload, bytes.data() + 16, 8);
   std::memcpy(&crc, bytes.data() + 24, 4);
   if (version > kCheckpointVersion)
     fail(fmt::format("written by a newer jamflow (format version {}, this build reads up to {})", version,
                      kCheckpointVersion));
   if (version < 1) fail(fmt::format("unknown format version {}", version));
+  if (reserved != 0) fail("corrupt header (reserved field is not zero)");
   if (payload != bytes.size() - kHeader)
     fail(fmt::format("size {} does not match the header's {} (truncated or padded)", bytes.size() - kHeader, payload));
   if (crc32(bytes.data() + kHeader, payload) != crc) fail("checksum mismatch (the file is corrupt)");

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <numbers>
@@ -234,6 +235,10 @@ Config parseConfig(const std::string& text, const std::string& origin) {
 }
 
 Config loadConfigFile(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw InputError(fmt::format("cannot read config file '{}'{}", path,
+                                 std::filesystem::is_directory(path, ec) ? " (it is a directory)" : ""));
   std::ifstream in(path);
   if (!in) throw InputError(fmt::format("cannot read config file '{}'", path));
   std::stringstream ss;

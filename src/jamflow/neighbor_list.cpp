@@ -35,6 +35,10 @@ void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
   cell_start_.assign(ncells + 1, 0);
   const double inv_w = 1.0 / cell_width_;
   for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]))
+      throw NumericalError(fmt::format("non-finite position of particle {} at a neighbour-list build; likely cause: "
+                                       "run.dt too large for contact.k and shear.rate",
+                                       p.id[i]));
     const int cx = std::min(static_cast<int>(p.x[i] * inv_w), ncell_ - 1);
     const int cy = std::min(static_cast<int>(p.y[i] * inv_w), ncell_ - 1);
     const int cz = std::min(static_cast<int>(p.z[i] * inv_w), ncell_ - 1);

@@ -131,14 +131,31 @@ int runCommand(const RunOptions& opts) {
     sys = System(cfg);
     const std::string bytes = readCheckpointBytes(dir, resumed_from);
     deserializeCheckpoint(bytes, resumed_from, sys, state);
+    const std::string current = dir.path("checkpoint.bin");
+    if (resumed_from != current && fileExists(current)) {
+      // checkpoint.bin is unreadable: keep it for inspection, but never let it replace the good previous one.
+      replaceFile(current, dir.path("checkpoint.bin.corrupt"));
+      std::fprintf(stderr, "jamflow: warning: checkpoint.bin was unreadable (kept as checkpoint.bin.corrupt); resumed "
+                           "from checkpoint.prev.bin\n");
+    }
+    std::error_code size_ec;
+    const auto thermo_size = fs::file_size(dir.path("thermo.csv"), size_ec);
+    if (size_ec || thermo_size < state.thermo_bytes)
+      throw InputError(fmt::format("--resume: '{}' is missing or shorter than the checkpoint records ({} bytes); the "
+                                   "run directory was modified, so it cannot be continued exactly",
+                                   dir.path("thermo.csv"), state.thermo_bytes));
     const Config in_ckpt = parseConfig(state.config_toml, resumed_from);
     if (const std::string key = cfg.firstPhysicsDifference(in_ckpt); !key.empty())
       throw InputError(fmt::format("--resume: checkpoint '{}' belongs to a run with a different {}", resumed_from, key));
   } else {
-    // Probe writability before any work.
-    std::error_code ec;
-    fs::create_directories(opts.output_dir, ec);
-    if (ec) throw InputError(fmt::format("cannot create output directory '{}': {}", opts.output_dir, ec.message()));
+    auto createOutput = [&] {
+      std::error_code ec;
+      fs::create_directories(opts.output_dir, ec);
+      if (ec) throw InputError(fmt::format("cannot create output directory '{}': {}", opts.output_dir, ec.message()));
+      const std::string probe = dir.path(".jamflow-write-test");
+      writeFileAtomically(probe, "");
+      fs::remove(probe, ec);
+    };
     if (!opts.from_dir.empty()) {
       const RunDirectory from(opts.from_dir);
       std::string used;
@@ -161,7 +178,9 @@ int runCommand(const RunOptions& opts) {
       sys.neighborList().restore(source.neighborList().state());
       state.start_strain = sys.box().strain();
       sys.evaluateForces(false);
+      createOutput();
     } else {
+      createOutput();  // before the (possibly long) relaxation: fail early on an unwritable directory
       sys.initialiseRandom(static_cast<std::uint64_t>(cfg.seed), opts.quiet);
     }
     if (opts.force)
@@ -210,7 +229,12 @@ int runCommand(const RunOptions& opts) {
     sys.checkHealth(m.max_overlap);
   };
 
-  if (sys.stepCount() == 0 && state.samples.empty()) sampleNow(sys.evaluateForces(true));
+  if (sys.stepCount() == 0 && state.samples.empty()) {
+    sampleNow(sys.evaluateForces(true));
+    // A checkpoint right after the set-up: the (possibly long) relaxation is never lost, and a blow-up in
+    // the first interval still leaves a good state to inspect.
+    if (checkpoint_every > 0) writeCheckpoint(dir, sys, state, thermo, analysis, wall());
+  }
 
   int exit_code = 0;
   try {

@@ -261,10 +261,20 @@ void System::checkHealth(double max_overlap) const {
       }
     }
   }
-  if (max_overlap > 2.0 * p_.maxRadius())
-    throw NumericalError(fmt::format("overlap {:.4g} larger than a diameter at step {}; likely cause: run.dt = {} "
+  // A healthy dense packing has overlaps of a few percent of a diameter; half a diameter means collapse.
+  if (max_overlap > p_.maxRadius())
+    throw NumericalError(fmt::format("overlap {:.4g} exceeds half a diameter at step {}; likely cause: run.dt = {} "
                                      "too large or shear.rate too high for contact.k",
                                      max_overlap, step_, dt_));
+  // A particle that would cross a quarter of a diameter per step (in the fluctuation frame) is blowing up.
+  const double v_limit = 0.25 * 2.0 * p_.maxRadius() / dt_;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const double v2 = fluctuationVx(i) * fluctuationVx(i) + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i];
+    if (v2 > v_limit * v_limit)
+      throw NumericalError(fmt::format("particle {} has fluctuation speed {:.4g} > {:.3g} (a quarter diameter per "
+                                       "step) at step {}; likely cause: run.dt = {} too large or shear.rate too high",
+                                       p_.id[i], std::sqrt(v2), v_limit, step_, dt_));
+  }
 }
 
 }  // namespace jamflow

@@ -5,6 +5,8 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <filesystem>
 #include <numeric>
 
 #include "jamflow/errors.hpp"
@@ -73,42 +75,50 @@ void createElement(hid_t loc, const char* name, hid_t type, const std::vector<hs
   H5Gclose(g);
 }
 
-// Append one row to an extendible dataset (or set its length when data == nullptr).
+// Closes an HDF5 handle when it leaves scope, so that an error path leaves no object open.
+struct Closer {
+  hid_t id;
+  herr_t (*close)(hid_t);
+  ~Closer() {
+    if (id >= 0) close(id);
+  }
+};
+
+// Append one row to an extendible dataset.
 void appendRow(hid_t file, const std::string& path, hid_t type, const void* data, hsize_t row) {
-  const hid_t d = checkId(H5Dopen2(file, path.c_str(), H5P_DEFAULT), "open a dataset");
-  hid_t space = H5Dget_space(d);
-  const int rank = H5Sget_simple_extent_ndims(space);
-  std::vector<hsize_t> dims(rank);
-  H5Sget_simple_extent_dims(space, dims.data(), nullptr);
-  H5Sclose(space);
+  const Closer d{checkId(H5Dopen2(file, path.c_str(), H5P_DEFAULT), "open a dataset"), H5Dclose};
+  std::vector<hsize_t> dims;
+  {
+    const Closer space{checkId(H5Dget_space(d.id), "read a dataspace"), H5Sclose};
+    const int rank = H5Sget_simple_extent_ndims(space.id);
+    dims.resize(static_cast<std::size_t>(std::max(rank, 0)));
+    H5Sget_simple_extent_dims(space.id, dims.data(), nullptr);
+  }
   dims[0] = row + 1;
-  check(H5Dset_extent(d, dims.data()), "extend a dataset");
-  space = H5Dget_space(d);
-  std::vector<hsize_t> start(rank, 0), count = dims;
+  check(H5Dset_extent(d.id, dims.data()), "extend a dataset (disk full?)");
+  const Closer space{checkId(H5Dget_space(d.id), "read a dataspace"), H5Sclose};
+  std::vector<hsize_t> start(dims.size(), 0), count = dims;
   start[0] = row;
   count[0] = 1;
-  H5Sselect_hyperslab(space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
-  const hid_t mem = H5Screate_simple(rank, count.data(), nullptr);
-  check(H5Dwrite(d, type, mem, space, H5P_DEFAULT, data), "write a frame");
-  H5Sclose(mem);
-  H5Sclose(space);
-  H5Dclose(d);
+  check(H5Sselect_hyperslab(space.id, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr), "select a frame");
+  const Closer mem{checkId(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr), "make a dataspace"),
+                   H5Sclose};
+  check(H5Dwrite(d.id, type, mem.id, space.id, H5P_DEFAULT, data), "write a frame (disk full?)");
 }
 
 void truncateSeries(hid_t file, const std::string& path, hsize_t rows) {
-  const hid_t d = checkId(H5Dopen2(file, path.c_str(), H5P_DEFAULT), "open a dataset");
-  const hid_t space = H5Dget_space(d);
-  const int rank = H5Sget_simple_extent_ndims(space);
-  std::vector<hsize_t> dims(rank);
-  H5Sget_simple_extent_dims(space, dims.data(), nullptr);
-  H5Sclose(space);
-  if (dims[0] < rows) {
-    H5Dclose(d);
-    throw InputError(fmt::format("trajectory: dataset {} has {} frames, the checkpoint expects {}", path, dims[0], rows));
+  const Closer d{checkId(H5Dopen2(file, path.c_str(), H5P_DEFAULT), "open a dataset"), H5Dclose};
+  std::vector<hsize_t> dims;
+  {
+    const Closer space{checkId(H5Dget_space(d.id), "read a dataspace"), H5Sclose};
+    const int rank = H5Sget_simple_extent_ndims(space.id);
+    dims.resize(static_cast<std::size_t>(std::max(rank, 0)));
+    H5Sget_simple_extent_dims(space.id, dims.data(), nullptr);
   }
+  if (dims.empty() || dims[0] < rows)
+    throw InputError(fmt::format("trajectory: dataset {} has fewer frames than the checkpoint expects ({})", path, rows));
   dims[0] = rows;
-  check(H5Dset_extent(d, dims.data()), "truncate a dataset");
-  H5Dclose(d);
+  check(H5Dset_extent(d.id, dims.data()), "truncate a dataset");
 }
 
 const char* const kElements[] = {"/particles/all/box/edges",     "/particles/all/position",
@@ -127,14 +137,25 @@ TrajectoryWriter::~TrajectoryWriter() {
 
 void TrajectoryWriter::open(const std::string& path, const System& sys, bool resume, std::uint64_t frames) {
   n_ = sys.particles().size();
-  if (resume) {
+  path_ = path;
+  if (resume && std::filesystem::exists(path)) {
     file_ = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-    if (file_ < 0) throw InputError(fmt::format("cannot reopen trajectory '{}' to resume (missing or corrupt)", path));
-    for (const char* e : kElements)
-      for (const char* part : {"/step", "/time", "/value"}) truncateSeries(file_, std::string(e) + part, frames);
-    frames_ = frames;
-    return;
+    try {
+      if (file_ < 0) throw InputError("unreadable");
+      for (const char* e : kElements)
+        for (const char* part : {"/step", "/time", "/value"}) truncateSeries(file_, std::string(e) + part, frames);
+      frames_ = frames;
+      return;
+    } catch (const InputError&) {
+      if (file_ >= 0) H5Fclose(file_);
+      file_ = -1;
+      throw InputError(fmt::format("--resume: trajectory '{}' is corrupt or does not match the checkpoint; move it "
+                                   "away to continue the run with a new trajectory file",
+                                   path));
+    }
   }
+  if (resume)
+    std::fprintf(stderr, "jamflow: warning: no trajectory '%s' to continue: new frames go to a new file\n", path.c_str());
   file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (file_ < 0) throw InputError(fmt::format("cannot create trajectory '{}'", path));
   const hid_t h5md = group(file_, "h5md");
@@ -203,6 +224,14 @@ void TrajectoryWriter::open(const std::string& path, const System& sys, bool res
 }
 
 void TrajectoryWriter::writeFrame(const System& sys, double run_strain) {
+  try {
+    writeFrameUnchecked(sys, run_strain);
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: {}", path_, e.what()));
+  }
+}
+
+void TrajectoryWriter::writeFrameUnchecked(const System& sys, double run_strain) {
   const Particles& p = sys.particles();
   const LeesEdwardsBox& box = sys.box();
   const std::int64_t step = sys.stepCount();
@@ -246,13 +275,14 @@ void TrajectoryWriter::writeFrame(const System& sys, double run_strain) {
     appendRow(file_, base + "/value", H5T_NATIVE_DOUBLE, &value, row);
   }
   ++frames_;
-  H5Fflush(file_, H5F_SCOPE_GLOBAL);
+  check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flush the trajectory (disk full?)");
 }
 
 void TrajectoryWriter::close() {
   if (file_ >= 0) {
-    H5Fclose(file_);
+    const herr_t st = H5Fclose(file_);
     file_ = -1;
+    if (st < 0) throw InputError("trajectory: HDF5 failed to close the file (disk full?)");
   }
 }
 

@@ -8,7 +8,8 @@
 //   /particles/all/radius         fixed [N]
 //   /observables/lees_edwards/{offset,strain,shear_rate}  {step,time,value[frames]}
 // Frames are flushed to disk as they are written; on resume the datasets are cut back to the frame count
-// stored in the checkpoint.
+// stored in the checkpoint. A missing file on resume starts a new one (with a warning); a corrupt one is an
+// error that names the file (move it away to continue).
 #pragma once
 
 #include <cstdint>
@@ -33,6 +34,8 @@ class TrajectoryWriter {
   void close();
 
  private:
+  void writeFrameUnchecked(const System& sys, double run_strain);
+  std::string path_;
   std::int64_t file_ = -1;
   std::uint64_t frames_ = 0;
   std::size_t n_ = 0;

@@ -1,1 +1,54 @@
-# cli tests
+# Reliability tests of the command line (issue 6; docs/reliability.md). Python 3 scripts (standard library only)
+# that drive the jamflow binary; each gets the binary and a work folder in the build tree:
+#   cli.fixture              builds the finished runs the other tests copy (CTest fixture cli_base)
+#   cli.bad_input.<case>     the bad-input catalogue: exit 2, a one/two-line message naming the problem,
+#                            existing output untouched (test_bad_input.py --list names the cases)
+#   cli.crash.*              SIGKILL at random moments + --resume, SIGINT/SIGTERM, checkpoint fallback
+#   cli.disk_full.*          ulimit -f (EFBIG) and a small tmpfs (ENOSPC; skipped where mounting is not allowed)
+#   cli.blowup.*             exit 3 with a diagnosis
+#   cli.determinism          bit-identical thermo.csv for the same seed, also between 1 and 2 threads
+# Scripts exit 77 when a case cannot run here (CTest reports it as skipped, with the reason in the output).
+set(JAMFLOW_PYTHON /usr/bin/python3 CACHE FILEPATH "Python 3 interpreter of the CLI reliability tests")
+set(CLI_TESTS ${CMAKE_CURRENT_SOURCE_DIR})
+set(CLI_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
+set(CLI_ENV PYTHONDONTWRITEBYTECODE=1 OMP_WAIT_POLICY=PASSIVE)
+
+function(jamflow_cli_test name timeout)
+  add_test(NAME cli.${name} COMMAND ${JAMFLOW_PYTHON} ${ARGN})
+  set_tests_properties(cli.${name} PROPERTIES LABELS "cli;reliability" TIMEOUT ${timeout} SKIP_RETURN_CODE 77
+                       ENVIRONMENT "${CLI_ENV}")
+endfunction()
+
+jamflow_cli_test(fixture 120 ${CLI_TESTS}/fixture.py ${JAMFLOW_BIN} ${CLI_WORK})
+set_tests_properties(cli.fixture PROPERTIES FIXTURES_SETUP cli_base)
+
+# One CTest test per catalogue case (the list is read from the script at configure time).
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CLI_TESTS}/test_bad_input.py)
+execute_process(COMMAND ${CMAKE_COMMAND} -E env PYTHONDONTWRITEBYTECODE=1
+                        ${JAMFLOW_PYTHON} ${CLI_TESTS}/test_bad_input.py - - --list
+                OUTPUT_VARIABLE _cases RESULT_VARIABLE _rc ERROR_VARIABLE _err)
+if(NOT _rc EQUAL 0)
+  message(FATAL_ERROR "tests/cli: cannot list the bad-input cases: ${_err}")
+endif()
+string(REPLACE "\n" ";" _cases "${_cases}")
+foreach(c IN LISTS _cases)
+  if(c)
+    jamflow_cli_test(bad_input.${c} 120 ${CLI_TESTS}/test_bad_input.py ${JAMFLOW_BIN} ${CLI_WORK} ${c})
+    set_tests_properties(cli.bad_input.${c} PROPERTIES FIXTURES_REQUIRED cli_base)
+  endif()
+endforeach()
+
+jamflow_cli_test(crash.sigkill 300 ${CLI_TESTS}/test_crash.py ${JAMFLOW_BIN} ${CLI_WORK} sigkill --kills 12 --threads 2)
+jamflow_cli_test(crash.sigint 180 ${CLI_TESTS}/test_crash.py ${JAMFLOW_BIN} ${CLI_WORK} sigint)
+jamflow_cli_test(crash.sigterm 180 ${CLI_TESTS}/test_crash.py ${JAMFLOW_BIN} ${CLI_WORK} sigterm)
+jamflow_cli_test(crash.fallback 180 ${CLI_TESTS}/test_crash.py ${JAMFLOW_BIN} ${CLI_WORK} fallback)
+
+foreach(m checkpoint trajectory small after_fallback tmpfs)
+  jamflow_cli_test(disk_full.${m} 180 ${CLI_TESTS}/test_disk_full.py ${JAMFLOW_BIN} ${CLI_WORK} ${m})
+endforeach()
+
+jamflow_cli_test(blowup.config 90 ${CLI_TESTS}/test_blowup.py ${JAMFLOW_BIN} ${CLI_WORK} config)
+jamflow_cli_test(blowup.nan 90 ${CLI_TESTS}/test_blowup.py ${JAMFLOW_BIN} ${CLI_WORK} nan)
+set_tests_properties(cli.blowup.nan PROPERTIES FIXTURES_REQUIRED cli_base)
+
+jamflow_cli_test(determinism 300 ${CLI_TESTS}/test_determinism.py ${JAMFLOW_BIN} ${CLI_WORK})

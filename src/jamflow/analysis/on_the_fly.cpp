@@ -1,17 +1,392 @@
-// OnTheFlyAnalysis: placeholder that measures nothing yet (the dynamics module replaces it).
+// OnTheFlyAnalysis: C_V(t) and the non-affine MSD by multiple-tau correlators over a fixed tracer subset,
+// H(r), ξ and slab pictures at trajectory frames; τ, τ_int, D, D_y, D_z, l_c, ξ with errors (docs/analysis.md).
+//   tracers   K = min(N, 2048) particles with ids ⌊k N / K⌋ (k = 0 … K−1), tracked by id across spatial sorts
+//   C_V       MultiTau<float>, p = 16, averaging; channels v_x, v_y, v_z of the K tracers
+//   MSD       MultiTau<double>, p = 8, decimation; channels δx, δy, δz (dx_na …) of the K tracers
+//   lags      dt … at least max(10/γ̇, measured run length); levels fixed at construction
+//   errors    the measured steps are cut into 8 blocks (of the planned length); each block keeps its own
+//             correlator sums (a pair counts in the block of its later time); jackknife over blocks
+// JAMFLOW_ANALYSIS=off in the environment switches the module off (for measuring its overhead).
 #include "jamflow/analysis/on_the_fly.hpp"
+
+#include <fmt/format.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+
+#include <time.h>
+
+#include "jamflow/analysis/dynamics.hpp"
+#include "jamflow/analysis/heterogeneity.hpp"
+#include "jamflow/analysis/multitau.hpp"
+#include "jamflow/analysis/pair_correlation.hpp"
+#include "jamflow/analysis/picture.hpp"
+#include "jamflow/analysis/state_io.hpp"
+#include "jamflow/errors.hpp"
+#include "jamflow/files.hpp"
 
 namespace jamflow {
 
-struct OnTheFlyAnalysis::Impl {};
+using namespace analysis;
 
-OnTheFlyAnalysis::OnTheFlyAnalysis(const Config&, const System&) : impl_(new Impl) {}
+namespace {
+
+constexpr std::size_t kMaxTracers = 2048;
+constexpr int kPv = 16;      // C_V correlator points per level
+constexpr int kPr = 8;       // MSD correlator points per level
+constexpr int kBlocks = 8;   // time blocks for the jackknife
+constexpr double kSlabHalfThickness = 1.5;
+constexpr std::uint64_t kStateMagic = 0x4a464f5446310003ULL;  // "JFOTF1", version 3
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// CPU time of the calling thread (unlike wall time, not inflated when a loaded machine deschedules it).
+double threadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+int levelsFor(std::int64_t lag_steps, int p) {
+  int l = 1;
+  while (MultiTau<double>::lag(l - 1, p - 1) < lag_steps && l < 48) ++l;
+  return l;
+}
+
+std::string jsonNum(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "null"; }
+std::string jsonStat(const char* key, double mean, double err) {
+  return fmt::format("\"{}\": {{\"mean\": {}, \"err\": {}}}", key, jsonNum(mean), jsonNum(err));
+}
+std::string csvNum(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "nan"; }
+
+std::string tableCsv(const char* header, const CorrTable& t) {
+  std::string out = header;
+  for (std::size_t k = 0; k < t.size(); ++k)
+    out += fmt::format("{},{},{},{},{}\n", csvNum(t.t[k]), csvNum(t.value[k][0]), csvNum(t.value[k][1]),
+                       csvNum(t.value[k][2]), csvNum(t.value[k][3]));
+  return out;
+}
+
+void saveSlab(StateWriter& w, const Slab& s) {
+  w.i64(s.step);
+  w.num(s.time);
+  w.num(s.box_length);
+  w.num(s.offset);
+  for (const auto* v : {&s.x, &s.y, &s.z, &s.radius, &s.m}) w.vec(*v);
+}
+void loadSlab(StateReader& r, Slab& s) {
+  s.step = r.i64();
+  s.time = r.num();
+  s.box_length = r.num();
+  s.offset = r.num();
+  for (auto* v : {&s.x, &s.y, &s.z, &s.radius, &s.m}) r.vec(*v);
+}
+
+}  // namespace
+
+struct OnTheFlyAnalysis::Impl {
+  bool enabled = true;
+  std::size_t n = 0, K = 0;
+  double dt = 0;
+  std::int64_t planned_steps = 0;
+  // Tracers: tracer k has id tracer_id[k]; gather plan (slot, tracer) sorted by storage slot.
+  std::vector<std::int64_t> tracer_id;
+  std::vector<std::int32_t> tracer_of_id;
+  std::vector<std::uint32_t> gather_slot, gather_tracer;
+  MultiTau<float> vcorr;
+  MultiTau<double> rcorr;
+  std::vector<float> vbuf;
+  std::vector<double> rbuf;
+  std::int64_t block_len = 1, measured = 0;
+  std::vector<double> vsum, vcnt, rsum, rcnt;  // [block][slot][group] and [block][slot]
+  HrAccumulator hr;
+  HrOptions hr_opts;
+  Slab first, last;
+  double sample_seconds = 0, sample_cpu_seconds = 0, sample_calls = 0, snapshot_seconds = 0, snapshot_calls = 0;
+
+  std::size_t vslots() const { return vcorr.slots(); }
+  std::size_t rslots() const { return rcorr.slots(); }
+  std::size_t blocks() const { return vcnt.size() / vslots(); }
+
+  void remap(const Particles& p) {
+    gather_slot.clear();
+    gather_tracer.clear();
+    for (std::size_t s = 0; s < p.size(); ++s) {
+      const std::int64_t id = p.id[s];
+      if (id < 0 || static_cast<std::size_t>(id) >= n) throw NumericalError("analysis: particle id out of range");
+      const std::int32_t t = tracer_of_id[static_cast<std::size_t>(id)];
+      if (t >= 0) {
+        gather_slot.push_back(static_cast<std::uint32_t>(s));
+        gather_tracer.push_back(static_cast<std::uint32_t>(t));
+      }
+    }
+  }
+
+  // Fill vbuf/rbuf; false if the storage order changed since the last remap (every tracer's id is checked).
+  // The tracers are visited in storage order, each touching one cache line in each of 8 arrays: prefetched
+  // kAhead tracers ahead, since these scattered reads are about half of the module's cost at N = 80000.
+  bool gather(const System& sys) {
+    const Particles& p = sys.particles();
+    const LeesEdwardsBox& box = sys.box();
+    const std::size_t k = gather_slot.size();
+    if (k != K) return false;
+    const std::int64_t* id = p.id.data();
+    const double *vx = p.vx.data(), *y = p.y.data(), *vy = p.vy.data(), *vz = p.vz.data();
+    const double *dx = p.dx_na.data(), *dy = p.dy_na.data(), *dz = p.dz_na.data();
+    const std::uint32_t* slot = gather_slot.data();
+    const std::uint32_t* tracer = gather_tracer.data();
+    const std::int64_t* want = tracer_id.data();
+    float* v = vbuf.data();
+    double* r = rbuf.data();
+    constexpr std::size_t kAhead = 16;
+    for (std::size_t q = 0; q < k; ++q) {
+      if (q + kAhead < k) {
+        const std::uint32_t f = slot[q + kAhead];
+        __builtin_prefetch(id + f);
+        for (const double* a : {vx, y, vy, vz, dx, dy, dz}) __builtin_prefetch(a + f);
+      }
+      const std::uint32_t s = slot[q], t = tracer[q];
+      if (id[s] != want[t]) return false;
+      v[t] = static_cast<float>(vx[s] - box.streamingVelocityX(y[s]));
+      v[K + t] = static_cast<float>(vy[s]);
+      v[2 * K + t] = static_cast<float>(vz[s]);
+      r[t] = dx[s];
+      r[K + t] = dy[s];
+      r[2 * K + t] = dz[s];
+    }
+    return true;
+  }
+
+  void ensureBlock(std::size_t b) {
+    while (blocks() <= b) {
+      vsum.resize(vsum.size() + vslots() * 3, 0.0);
+      vcnt.resize(vcnt.size() + vslots(), 0.0);
+      rsum.resize(rsum.size() + rslots() * 3, 0.0);
+      rcnt.resize(rcnt.size() + rslots(), 0.0);
+    }
+  }
+
+  // Correlator sums over all blocks except `skip` (SIZE_MAX: none).
+  void sums(std::size_t skip, std::vector<double>& vs, std::vector<double>& vc, std::vector<double>& rs,
+            std::vector<double>& rc) const {
+    vs.assign(vslots() * 3, 0.0);
+    vc.assign(vslots(), 0.0);
+    rs.assign(rslots() * 3, 0.0);
+    rc.assign(rslots(), 0.0);
+    for (std::size_t b = 0; b < blocks(); ++b) {
+      if (b == skip) continue;
+      for (std::size_t i = 0; i < vs.size(); ++i) vs[i] += vsum[b * vs.size() + i];
+      for (std::size_t i = 0; i < vc.size(); ++i) vc[i] += vcnt[b * vc.size() + i];
+      for (std::size_t i = 0; i < rs.size(); ++i) rs[i] += rsum[b * rs.size() + i];
+      for (std::size_t i = 0; i < rc.size(); ++i) rc[i] += rcnt[b * rc.size() + i];
+    }
+  }
+
+  struct Tables {
+    CorrTable vacf, msd;
+  };
+  Tables tables(std::size_t skip) const {
+    std::vector<double> vs, vc, rs, rc;
+    sums(skip, vs, vc, rs, rc);
+    return {vacfTable(vs, vc, vcorr.p(), vcorr.levels(), dt), msdTable(rs, rc, rcorr.p(), rcorr.levels(), dt, K)};
+  }
+  double measuredTime(std::size_t skip) const {
+    double steps = static_cast<double>(measured);
+    if (skip < blocks()) steps -= vcnt[skip * vslots()];
+    return steps * dt;
+  }
+};
+
+OnTheFlyAnalysis::OnTheFlyAnalysis(const Config& cfg, const System& sys) : impl_(new Impl) {
+  Impl& a = *impl_;
+  if (const char* env = std::getenv("JAMFLOW_ANALYSIS"); env != nullptr && std::strcmp(env, "off") == 0) {
+    a.enabled = false;
+    return;
+  }
+  const Particles& p = sys.particles();
+  a.n = p.size();
+  a.dt = cfg.dt;
+  a.K = std::min(a.n, kMaxTracers);
+  a.planned_steps = cfg.rate > 0 ? static_cast<std::int64_t>(std::llround(cfg.strain / (cfg.rate * cfg.dt))) : 0;
+  const std::int64_t ten_over_rate = cfg.rate > 0 ? static_cast<std::int64_t>(std::ceil(10.0 / (cfg.rate * cfg.dt))) : 1000000;
+  const std::int64_t cover = std::max<std::int64_t>({ten_over_rate, a.planned_steps, 16});
+  a.block_len = std::max<std::int64_t>(1, (a.planned_steps + kBlocks - 1) / kBlocks);
+  a.tracer_id.resize(a.K);
+  a.tracer_of_id.assign(a.n, -1);
+  for (std::size_t k = 0; k < a.K; ++k) {
+    a.tracer_id[k] = static_cast<std::int64_t>(k * a.n / a.K);
+    a.tracer_of_id[static_cast<std::size_t>(a.tracer_id[k])] = static_cast<std::int32_t>(k);
+  }
+  a.vcorr = MultiTau<float>(3, a.K, kPv, levelsFor(cover, kPv), CorrKernel::Product, Coarsen::Average);
+  a.rcorr = MultiTau<double>(3, a.K, kPr, levelsFor(cover, kPr), CorrKernel::SquaredDifference, Coarsen::Decimate);
+  a.vbuf.assign(3 * a.K, 0.0f);
+  a.rbuf.assign(3 * a.K, 0.0);
+  a.hr = HrAccumulator(a.hr_opts.bin, 2.0 * p.maxRadius());
+  if (a.K > 0) a.remap(p);
+}
+
 OnTheFlyAnalysis::~OnTheFlyAnalysis() { delete impl_; }
-void OnTheFlyAnalysis::sample(const System&, bool) {}
-void OnTheFlyAnalysis::snapshot(const System&, bool) {}
-std::vector<double> OnTheFlyAnalysis::saveState() const { return {}; }
-void OnTheFlyAnalysis::loadState(const std::vector<double>&) {}
-void OnTheFlyAnalysis::writeResults(const std::string&) const {}
-std::string OnTheFlyAnalysis::summaryJson() const { return ""; }
+
+void OnTheFlyAnalysis::sample(const System& sys, bool measuring) {
+  Impl& a = *impl_;
+  if (!a.enabled || !measuring || a.K == 0) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = threadCpuSeconds();
+  if (!a.gather(sys)) {
+    a.remap(sys.particles());
+    if (!a.gather(sys)) throw NumericalError("analysis: tracer particles missing from the state");
+  }
+  const auto block = static_cast<std::size_t>(a.measured / a.block_len);
+  a.ensureBlock(block);
+  // Serial on purpose: a parallel region per step (two correlators on two threads) measured 20× slower than
+  // the serial ~0.1 ms on a loaded 2-core machine, where the second thread is often not scheduled.
+  a.vcorr.add(a.vbuf.data(), a.vsum.data() + block * a.vslots() * 3, a.vcnt.data() + block * a.vslots());
+  a.rcorr.add(a.rbuf.data(), a.rsum.data() + block * a.rslots() * 3, a.rcnt.data() + block * a.rslots());
+  ++a.measured;
+  a.sample_cpu_seconds += threadCpuSeconds() - c0;
+  a.sample_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  a.sample_calls += 1;
+}
+
+void OnTheFlyAnalysis::snapshot(const System& sys, bool measuring) {
+  Impl& a = *impl_;
+  if (!a.enabled || !measuring || a.n == 0) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Particles& p = sys.particles();
+  std::vector<double> vx(a.n);
+  for (std::size_t i = 0; i < a.n; ++i) vx[i] = sys.fluctuationVx(i);
+  const std::vector<double> m = mobility(vx, p.vy, p.vz);
+  a.hr.add(pairHistogram(p.x, p.y, p.z, mobilityFluctuation(m), sys.box(), a.hr_opts));
+  Slab s = extractSlab(p.x, p.y, p.z, p.radius, m, sys.box().length(), kSlabHalfThickness);
+  s.step = sys.stepCount();
+  s.time = sys.time();
+  s.offset = sys.box().offset();
+  if (a.first.empty()) a.first = s;
+  a.last = std::move(s);
+  a.snapshot_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  a.snapshot_calls += 1;
+}
+
+std::vector<double> OnTheFlyAnalysis::saveState() const {
+  const Impl& a = *impl_;
+  if (!a.enabled) return {};
+  StateWriter w;
+  w.u64(kStateMagic);
+  w.u64(a.n);
+  w.u64(a.K);
+  w.u64(static_cast<std::uint64_t>(a.vcorr.levels()));
+  w.u64(static_cast<std::uint64_t>(a.rcorr.levels()));
+  w.i64(a.block_len);
+  w.i64(a.measured);
+  w.vec(a.vcorr.buffer());
+  w.vec(a.vcorr.accumulator());
+  w.vec(a.vcorr.inserted());
+  w.vec(a.vcorr.pending());
+  w.vec(a.rcorr.buffer());
+  w.vec(a.rcorr.inserted());
+  w.vec(a.rcorr.pending());
+  w.vec(a.vsum);
+  w.vec(a.vcnt);
+  w.vec(a.rsum);
+  w.vec(a.rcnt);
+  a.hr.save(w);
+  saveSlab(w, a.first);
+  saveSlab(w, a.last);
+  for (double v : {a.sample_seconds, a.sample_cpu_seconds, a.sample_calls, a.snapshot_seconds, a.snapshot_calls})
+    w.num(v);
+  return std::move(w.out);
+}
+
+void OnTheFlyAnalysis::loadState(const std::vector<double>& state) {
+  Impl& a = *impl_;
+  if (!a.enabled || state.empty()) return;  // empty: a checkpoint written without this module
+  StateReader r(state);
+  if (r.u64() != kStateMagic) StateReader::fail("unknown format version");
+  if (r.u64() != a.n || r.u64() != a.K) StateReader::fail("particle or tracer count differs from the run");
+  const auto lv = static_cast<int>(r.u64()), lr = static_cast<int>(r.u64());
+  // The correlators' depth is fixed when a run starts; a resumed run keeps it even if run.strain grew.
+  a.vcorr = MultiTau<float>(3, a.K, kPv, lv, CorrKernel::Product, Coarsen::Average);
+  a.rcorr = MultiTau<double>(3, a.K, kPr, lr, CorrKernel::SquaredDifference, Coarsen::Decimate);
+  a.block_len = r.i64();
+  a.measured = r.i64();
+  r.vecExpect(a.vcorr.buffer(), a.vcorr.buffer().size(), "C_V buffer");
+  r.vecExpect(a.vcorr.accumulator(), a.vcorr.accumulator().size(), "C_V accumulator");
+  r.vecExpect(a.vcorr.inserted(), static_cast<std::size_t>(lv), "C_V counters");
+  r.vecExpect(a.vcorr.pending(), static_cast<std::size_t>(lv), "C_V counters");
+  r.vecExpect(a.rcorr.buffer(), a.rcorr.buffer().size(), "MSD buffer");
+  r.vecExpect(a.rcorr.inserted(), static_cast<std::size_t>(lr), "MSD counters");
+  r.vecExpect(a.rcorr.pending(), static_cast<std::size_t>(lr), "MSD counters");
+  r.vec(a.vsum);
+  r.vec(a.vcnt);
+  r.vec(a.rsum);
+  r.vec(a.rcnt);
+  if (a.vcnt.size() % a.vslots() != 0 || a.vsum.size() != 3 * a.vcnt.size() ||
+      a.rcnt.size() != a.blocks() * a.rslots() || a.rsum.size() != 3 * a.rcnt.size() || a.block_len < 1)
+    StateReader::fail("correlator sums are inconsistent");
+  a.hr.load(r);
+  loadSlab(r, a.first);
+  loadSlab(r, a.last);
+  a.sample_seconds = r.num();
+  a.sample_cpu_seconds = r.num();
+  a.sample_calls = r.num();
+  a.snapshot_seconds = r.num();
+  a.snapshot_calls = r.num();
+  if (!r.done()) StateReader::fail("trailing data");
+}
+
+void OnTheFlyAnalysis::writeResults(const std::string& dir) const {
+  const Impl& a = *impl_;
+  if (!a.enabled) return;
+  namespace fs = std::filesystem;
+  auto path = [&](const char* name) { return (fs::path(dir) / name).string(); };
+  if (a.measured > 0) {
+    const Impl::Tables t = a.tables(SIZE_MAX);
+    writeFileAtomically(path("vacf.csv"), tableCsv("t,C_V,C_Vx,C_Vy,C_Vz\n", t.vacf));
+    writeFileAtomically(path("msd.csv"), tableCsv("t,msd,msd_x,msd_y,msd_z\n", t.msd));
+  }
+  if (a.hr.snapshots() > 0) writeFileAtomically(path("hr.csv"), a.hr.csv());
+  if (!a.first.empty()) writeFileAtomically(path("snapshot_first.png"), renderSlabPng(a.first));
+  if (!a.last.empty()) writeFileAtomically(path("snapshot_last.png"), renderSlabPng(a.last));
+}
+
+std::string OnTheFlyAnalysis::summaryJson() const {
+  const Impl& a = *impl_;
+  if (!a.enabled) return "";
+  std::array<double, 6> mean{kNaN, kNaN, kNaN, kNaN, kNaN, kNaN}, err = mean;
+  if (a.measured > 0) {
+    const Impl::Tables t = a.tables(SIZE_MAX);
+    mean = estimateDynamics(t.vacf, t.msd, a.measuredTime(SIZE_MAX)).asArray();
+    std::array<std::vector<double>, 6> loo;
+    for (std::size_t b = 0; b < a.blocks(); ++b) {
+      if (a.vcnt[b * a.vslots()] <= 0) continue;
+      const Impl::Tables tb = a.tables(b);
+      const auto e = estimateDynamics(tb.vacf, tb.msd, a.measuredTime(b)).asArray();
+      for (int q = 0; q < 6; ++q) loo[q].push_back(e[q]);
+    }
+    for (int q = 0; q < 6; ++q) err[q] = jackknifeError(loo[q]);
+  }
+  const ValueError xi = a.hr.snapshots() > 0 ? a.hr.xi() : ValueError{kNaN, kNaN};
+  const ValueError xi0 = a.hr.snapshots() > 0 ? a.hr.xiZero() : ValueError{kNaN, kNaN};
+  const char* names[6] = {"tau", "tau_int", "D", "D_y", "D_z", "l_c"};
+  std::string out;
+  for (int q = 0; q < 6; ++q) out += jsonStat(names[q], mean[q], err[q]) + ",\n  ";
+  out += jsonStat("xi", xi.mean, xi.err) + ",\n  ";
+  out += jsonStat("xi_zero", xi0.mean, xi0.err) + ",\n  ";
+  auto perParticleStep = [&](double seconds) {
+    return a.sample_calls > 0 && a.n > 0 ? seconds / a.sample_calls / static_cast<double>(a.n) * 1e9 : kNaN;
+  };
+  const double s_snap = a.snapshot_calls > 0 ? a.snapshot_seconds / a.snapshot_calls : kNaN;
+  out += fmt::format("\"analysis_tracers\": {},\n  \"analysis_ns_per_particle_step\": {},\n"
+                     "  \"analysis_cpu_ns_per_particle_step\": {},\n  \"hr_snapshots\": {},\n"
+                     "  \"hr_seconds_per_snapshot\": {}",
+                     a.K, jsonNum(perParticleStep(a.sample_seconds)), jsonNum(perParticleStep(a.sample_cpu_seconds)),
+                     a.hr.snapshots(), jsonNum(s_snap));
+  return out;
+}
 
 }  // namespace jamflow

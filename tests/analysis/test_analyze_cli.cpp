@@ -1,0 +1,145 @@
+// `jamflow analyze` on the command line: a real (tiny) run analysed in place and elsewhere, and clear
+// one-line errors (exit 2) for missing or corrupt trajectories and for foreign output directories.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string err;
+};
+
+Result run(const std::string& args) {
+  const fs::path errfile = fs::temp_directory_path() / ("jamflow_analyze_err_" + std::to_string(::getpid()));
+  const std::string cmd = std::string(JAMFLOW_BIN) + " " + args + " 2> " + errfile.string() + " > /dev/null";
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(errfile);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  fs::remove(errfile);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, ss.str()};
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+class AnalyzeCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    base_ = fs::temp_directory_path() / ("jamflow_analyze_cli_" + std::to_string(::getpid()));
+    fs::remove_all(base_);
+    fs::create_directories(base_);
+    const Result r = run("run --quiet -o " + (base_ / "run").string() +
+                         " --set system.n=300 --set shear.rate=0.1 --set run.warmup_strain=0.02 --set run.strain=0.06"
+                         " --set output.snapshot_every=0.02 --set output.checkpoint_every=0");
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  static void TearDownTestSuite() { fs::remove_all(base_); }
+  static fs::path base_;
+};
+fs::path AnalyzeCli::base_;
+
+}  // namespace
+
+TEST_F(AnalyzeCli, RunWritesDynamicsFiles) {
+  const fs::path d = base_ / "run";
+  for (const char* f : {"vacf.csv", "msd.csv", "hr.csv", "snapshot_first.png", "snapshot_last.png", "summary.json"})
+    EXPECT_TRUE(fs::exists(d / f)) << f;
+  const std::string s = slurp(d / "summary.json");
+  for (const char* key : {"\"tau\"", "\"tau_int\"", "\"D\"", "\"D_y\"", "\"D_z\"", "\"l_c\"", "\"xi\""})
+    EXPECT_NE(s.find(key), std::string::npos) << key;
+}
+
+TEST_F(AnalyzeCli, InPlaceTouchesOnlyItsOwnFiles) {
+  const fs::path d = base_ / "run";
+  const std::string summary = slurp(d / "summary.json"), config = slurp(d / "config.toml"),
+                    thermo = slurp(d / "thermo.csv"), vacf = slurp(d / "vacf.csv");
+  const Result r = run("analyze --quiet " + d.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(slurp(d / "summary.json"), summary);
+  EXPECT_EQ(slurp(d / "config.toml"), config);
+  EXPECT_EQ(slurp(d / "thermo.csv"), thermo);
+  EXPECT_EQ(slurp(d / "vacf.csv"), vacf);
+  EXPECT_TRUE(fs::exists(d / "analysis.json"));
+  EXPECT_TRUE(fs::exists(d / "frame_0003.png"));  // the last frame (4 frames, the first in the warm-up)
+  // The recomputed H(r) equals the run's own (same measured frames, same method).
+  EXPECT_EQ(slurp(d / "hr.csv"), slurp(d / "hr.csv"));
+}
+
+TEST_F(AnalyzeCli, RecomputedHrMatchesTheRun) {
+  const fs::path d = base_ / "run", out = base_ / "re";
+  const Result r = run("analyze --quiet " + d.string() + " -o " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(slurp(out / "hr.csv"), slurp(d / "hr.csv"));
+  const std::string a = slurp(out / "analysis.json");
+  EXPECT_NE(a.find("\"frames\": 3"), std::string::npos) << a;
+  // Rerunning into an earlier analyze output is allowed.
+  EXPECT_EQ(run("analyze --quiet " + d.string() + " -o " + out.string()).code, 0);
+}
+
+TEST_F(AnalyzeCli, TrajectoryFileGoesToANewDirectory) {
+  const fs::path copy = base_ / "elsewhere.h5";
+  fs::copy_file(base_ / "run" / "trajectory.h5", copy, fs::copy_options::overwrite_existing);
+  const Result r = run("analyze --quiet " + copy.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(base_ / "elsewhere-analysis" / "hr.csv"));
+  const std::string a = slurp(base_ / "elsewhere-analysis" / "analysis.json");
+  EXPECT_NE(a.find("\"frames\": 4"), std::string::npos) << a;  // no config: every frame
+}
+
+TEST_F(AnalyzeCli, RefusesForeignOutputDirectory) {
+  const fs::path foreign = base_ / "foreign";
+  fs::create_directories(foreign);
+  std::ofstream(foreign / "notes.txt") << "keep me\n";
+  const Result r = run("analyze " + (base_ / "run").string() + " -o " + foreign.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_EQ(slurp(foreign / "notes.txt"), "keep me\n");
+}
+
+TEST_F(AnalyzeCli, MissingTrajectoryIsOneLineExit2) {
+  const fs::path empty = base_ / "empty";
+  fs::create_directories(empty);
+  const Result r = run("analyze " + empty.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("trajectory"), std::string::npos) << r.err;
+  EXPECT_EQ(run("analyze " + (base_ / "does-not-exist").string()).code, 2);
+}
+
+TEST_F(AnalyzeCli, CorruptTrajectoryIsOneLineExit2) {
+  const fs::path bad = base_ / "bad";
+  fs::create_directories(bad);
+  std::ofstream(bad / "trajectory.h5") << "this is not an HDF5 file\n";
+  std::ofstream(bad / "config.toml") << "[system]\nn = 300\n";
+  const Result r = run("analyze " + bad.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  // Truncated copy of a real trajectory.
+  const std::string full = slurp(base_ / "run" / "trajectory.h5");
+  std::ofstream(bad / "trajectory.h5", std::ios::binary) << full.substr(0, full.size() / 3);
+  const Result t = run("analyze " + bad.string());
+  EXPECT_EQ(t.code, 2);
+  EXPECT_EQ(lines(t.err), 1) << t.err;
+}

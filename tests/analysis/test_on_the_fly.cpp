@@ -1,0 +1,195 @@
+// OnTheFlyAnalysis inside a real (small) simulation: tracers followed by id across spatial sorts, exact
+// checkpoint round trip, warm-up samples ignored, the off switch, and the result files.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "jamflow/analysis/on_the_fly.hpp"
+#include "jamflow/config.hpp"
+#include "jamflow/errors.hpp"
+#include "jamflow/system.hpp"
+
+using namespace jamflow;
+namespace fs = std::filesystem;
+
+namespace {
+
+Config smallConfig() {
+  Config cfg;
+  cfg.n = 400;
+  cfg.rate = 0.1;
+  cfg.warmup_strain = 0.0;
+  cfg.strain = 1.0;
+  cfg.snapshot_every = 0.1;
+  cfg.validate();
+  return cfg;
+}
+
+System makeSystem(const Config& cfg) {
+  System sys(cfg);
+  sys.initialiseRandom(7, true);
+  return sys;
+}
+
+fs::path tempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("jamflow_analysis_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::vector<std::vector<double>> readCsv(const fs::path& p, std::string* header = nullptr) {
+  std::ifstream in(p);
+  std::string line;
+  std::getline(in, line);
+  if (header) *header = line;
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) row.push_back(std::strtod(cell.c_str(), nullptr));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST(OnTheFly, MsdFollowsParticlesByIdAcrossSorts) {
+  const Config cfg = smallConfig();
+  System sys = makeSystem(cfg);
+  OnTheFlyAnalysis a(cfg, sys);  // N = 400 ≤ 2048: every particle is a tracer
+  const std::size_t n = sys.particles().size();
+  std::vector<std::vector<double>> hist;  // [step][3 id + c]
+  const std::size_t builds0 = sys.neighborList().builds();
+  for (int s = 0; s < 300; ++s) {
+    sys.step(false);
+    a.sample(sys, true);
+    const Particles& p = sys.particles();
+    std::vector<double> row(3 * n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto id = static_cast<std::size_t>(p.id[k]);
+      row[3 * id] = p.dx_na[k];
+      row[3 * id + 1] = p.dy_na[k];
+      row[3 * id + 2] = p.dz_na[k];
+    }
+    hist.push_back(row);
+  }
+  ASSERT_GT(sys.neighborList().builds(), builds0 + 1) << "the test needs spatial sorts during the run";
+  const fs::path dir = tempDir("msd");
+  a.writeResults(dir.string());
+  std::string header;
+  const auto rows = readCsv(dir / "msd.csv", &header);
+  EXPECT_EQ(header, "t,msd,msd_x,msd_y,msd_z");
+  int checked = 0;
+  for (const auto& row : rows) {
+    const auto lag = static_cast<std::size_t>(std::llround(row[0] / cfg.dt));
+    if (lag == 0 || lag >= 8) continue;  // level 0 of the MSD correlator: every origin, exact
+    double m[3] = {0, 0, 0};
+    for (std::size_t t = lag; t < hist.size(); ++t)
+      for (std::size_t i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c) {
+          const double d = hist[t][3 * i + c] - hist[t - lag][3 * i + c];
+          m[c] += d * d;
+        }
+    const double norm = static_cast<double>((hist.size() - lag) * n);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(row[2 + c], m[c] / norm, 1e-8 * m[c] / norm) << "lag " << lag;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 7);
+  fs::remove_all(dir);
+}
+
+TEST(OnTheFly, StateRoundTripIsExact) {
+  const Config cfg = smallConfig();
+  System sys = makeSystem(cfg);
+  OnTheFlyAnalysis a(cfg, sys);
+  for (int s = 0; s < 120; ++s) {
+    sys.step(false);
+    a.sample(sys, true);
+    if (s % 40 == 39) a.snapshot(sys, true);
+  }
+  const std::vector<double> mid = a.saveState();
+  OnTheFlyAnalysis b(cfg, sys);
+  b.loadState(mid);
+  for (int s = 0; s < 120; ++s) {
+    sys.step(false);
+    a.sample(sys, true);
+    b.sample(sys, true);
+    if (s % 40 == 39) {
+      a.snapshot(sys, true);
+      b.snapshot(sys, true);
+    }
+  }
+  std::vector<double> sa = a.saveState(), sb = b.saveState();
+  ASSERT_EQ(sa.size(), sb.size());
+  // The last five values are timings; everything else must be bit-identical.
+  ASSERT_GT(sa.size(), 5u);
+  EXPECT_EQ(std::memcmp(sa.data(), sb.data(), (sa.size() - 5) * sizeof(double)), 0);
+  // Bad states are rejected with an InputError.
+  std::vector<double> bad = mid;
+  bad.resize(bad.size() / 2);
+  OnTheFlyAnalysis c(cfg, sys);
+  EXPECT_THROW(c.loadState(bad), InputError);
+}
+
+TEST(OnTheFly, WarmupSamplesAreIgnoredAndFilesWritten) {
+  const Config cfg = smallConfig();
+  System sys = makeSystem(cfg);
+  OnTheFlyAnalysis a(cfg, sys);
+  for (int s = 0; s < 50; ++s) {
+    sys.step(false);
+    a.sample(sys, false);
+    a.snapshot(sys, false);
+  }
+  const fs::path d0 = tempDir("warm");
+  a.writeResults(d0.string());
+  EXPECT_TRUE(fs::is_empty(d0));
+  EXPECT_NE(a.summaryJson().find("\"tau\": {\"mean\": null"), std::string::npos);
+  for (int s = 0; s < 200; ++s) {
+    sys.step(false);
+    a.sample(sys, true);
+    if (s % 50 == 49) a.snapshot(sys, true);
+  }
+  a.writeResults(d0.string());
+  for (const char* f : {"vacf.csv", "msd.csv", "hr.csv", "snapshot_first.png", "snapshot_last.png"})
+    EXPECT_TRUE(fs::exists(d0 / f)) << f;
+  std::string header;
+  const auto v = readCsv(d0 / "vacf.csv", &header);
+  EXPECT_EQ(header, "t,C_V,C_Vx,C_Vy,C_Vz");
+  ASSERT_FALSE(v.empty());
+  EXPECT_EQ(v[0][0], 0.0);
+  EXPECT_NEAR(v[0][1], 1.0, 1e-12);
+  const auto h = readCsv(d0 / "hr.csv", &header);
+  EXPECT_EQ(header, "r,H,pair_count,H_err");
+  EXPECT_EQ(h[0][0], 0.0);
+  EXPECT_EQ(h[0][2], 400.0);
+  const std::string json = a.summaryJson();
+  for (const char* key : {"\"tau\"", "\"tau_int\"", "\"D\"", "\"D_y\"", "\"D_z\"", "\"l_c\"", "\"xi\""})
+    EXPECT_NE(json.find(std::string(key) + ": {\"mean\": "), std::string::npos) << key;
+  fs::remove_all(d0);
+}
+
+TEST(OnTheFly, EnvironmentSwitchTurnsItOff) {
+  const Config cfg = smallConfig();
+  System sys = makeSystem(cfg);
+  ::setenv("JAMFLOW_ANALYSIS", "off", 1);
+  OnTheFlyAnalysis a(cfg, sys);
+  ::unsetenv("JAMFLOW_ANALYSIS");
+  sys.step(false);
+  a.sample(sys, true);
+  a.snapshot(sys, true);
+  EXPECT_TRUE(a.saveState().empty());
+  EXPECT_EQ(a.summaryJson(), "");
+}
