@@ -63,6 +63,7 @@ void NeighborList::build(Particles& p, const LeesEdwardsBox& box) {
     for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_of_[k] = static_cast<std::uint32_t>(c);
   while (!fillList(p, box)) {
   }
+  compact();
   build_strain_ = box.strain();
   ++builds_;
 }
@@ -71,6 +72,7 @@ void NeighborList::buildWithoutSorting(const Particles& p, const LeesEdwardsBox&
   binParticles(p, box);
   while (!fillList(p, box)) {
   }
+  compact();
   build_strain_ = box.strain();
   ++builds_;
 }
@@ -138,6 +140,17 @@ bool NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box) {
     return false;
   }
   return true;
+}
+
+void NeighborList::compact() {
+  const std::size_t n = count_.size();
+  compact_offset_.resize(n + 1);
+  compact_offset_[0] = 0;
+  for (std::size_t i = 0; i < n; ++i) compact_offset_[i + 1] = compact_offset_[i] + count_[i];
+  compact_index_.resize(compact_offset_[n]);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i)
+    std::copy_n(index_.data() + i * stride_, count_[i], compact_index_.data() + compact_offset_[i]);
 }
 
 bool NeighborList::needsRebuild(double max_nonaffine_displacement_sq, const LeesEdwardsBox& box) const {

@@ -7,7 +7,8 @@
 // At each build the particles are counting-sorted by cell (spatial sort), then each particle's neighbours
 // are gathered from the 27-cell stencil; for rows that wrap in y the stencil's x-range is shifted by ∓Δ
 // (the Lees–Edwards offset) per particle, so no extra rebuild is needed when the offset moves.
-// Storage: fixed stride per particle ("ELL"), grown automatically at a build if a particle overflows.
+// Storage: filled with a fixed stride per particle ("ELL", grown automatically if a particle overflows; this is
+// also the checkpointed form), then compacted to CSR for the force kernel.
 #pragma once
 
 #include <cstdint>
@@ -35,7 +36,8 @@ class NeighborList {
   bool needsRebuild(double max_nonaffine_displacement_sq, const LeesEdwardsBox& box) const;
 
   std::uint32_t stride() const { return stride_; }
-  const std::uint32_t* neighbors(std::size_t i) const { return index_.data() + i * stride_; }
+  // Compact (CSR) view used by the force kernel: no padding, so each step streams only the real pairs.
+  const std::uint32_t* neighbors(std::size_t i) const { return compact_index_.data() + compact_offset_[i]; }
   std::uint32_t count(std::size_t i) const { return count_[i]; }
   std::size_t builds() const { return builds_; }
   double buildStrain() const { return build_strain_; }
@@ -57,6 +59,7 @@ class NeighborList {
     builds_ = s.builds;
     count_ = s.count;
     index_ = s.index;
+    compact();
   }
 
   static constexpr std::uint32_t kMaxNeighbors = 512;
@@ -64,6 +67,7 @@ class NeighborList {
  private:
   void binParticles(const Particles& p, const LeesEdwardsBox& box);
   bool fillList(const Particles& p, const LeesEdwardsBox& box);
+  void compact();  // ELL (count_, index_) → CSR (compact_offset_, compact_index_)
 
   double range_ = 1.0;
   double skin_ = 0.3;
@@ -80,6 +84,8 @@ class NeighborList {
   std::vector<std::int64_t> scratch_id_;
   std::vector<std::uint32_t> count_;
   std::vector<std::uint32_t> index_;
+  std::vector<std::uint64_t> compact_offset_;
+  std::vector<std::uint32_t> compact_index_;
 };
 
 }  // namespace jamflow

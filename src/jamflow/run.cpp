@@ -159,23 +159,22 @@ int runCommand(const RunOptions& opts) {
     if (!opts.from_dir.empty()) {
       const RunDirectory from(opts.from_dir);
       std::string used;
-      const std::string bytes = readCheckpointBytes(from, used);
+      std::string bytes = readCheckpointBytes(from, used);
       const Config src = parseConfig(checkpointConfig(bytes, used), used);
       if (src.n != cfg.n || src.phi != cfg.phi || src.dispersity != cfg.dispersity)
         throw InputError(fmt::format("--from '{}': its system (n, phi, dispersity) differs from this config",
                                      opts.from_dir));
-      Config src_cfg = src;
-      System source(src_cfg);
-      RunState ignored;
-      deserializeCheckpoint(bytes, used, source, ignored);
-      source.setShearRate(cfg.rate);
-      source.setStepCount(0);
-      for (auto* a : {&source.particles().dx_na, &source.particles().dy_na, &source.particles().dz_na})
+      // Restore straight into one System and retarget it: no second copy of the state (peak memory).
+      sys = System(src);
+      {
+        RunState ignored;
+        deserializeCheckpoint(bytes, used, sys, ignored);
+      }
+      std::string().swap(bytes);
+      sys.applyConfig(cfg);
+      sys.setStepCount(0);
+      for (auto* a : {&sys.particles().dx_na, &sys.particles().dy_na, &sys.particles().dz_na})
         std::fill(a->begin(), a->end(), 0.0);
-      sys = System(cfg);
-      sys.particles() = source.particles();
-      sys.box().setStrain(source.box().strain());
-      sys.neighborList().restore(source.neighborList().state());
       state.start_strain = sys.box().strain();
       sys.evaluateForces(false);
       createOutput();

@@ -62,6 +62,23 @@ void System::setShearRate(double rate) {
   for (std::size_t i = 0; i < p_.size(); ++i) p_.vx[i] = fluct[i] + (sllod_ ? 0.0 : box_.streamingVelocityX(p_.y[i]));
 }
 
+void System::applyConfig(const Config& cfg) {
+  std::vector<double> fluct(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i) fluct[i] = fluctuationVx(i);
+  const double strain = box_.strain();
+  box_ = LeesEdwardsBox(box_.length(), cfg.rate);
+  box_.setStrain(strain);
+  sllod_ = cfg.driving == "sllod";
+  for (std::size_t i = 0; i < p_.size(); ++i) p_.vx[i] = fluct[i] + (sllod_ ? 0.0 : box_.streamingVelocityX(p_.y[i]));
+  law_ = HookeDashpot{cfg.k, cfg.zeta, cfg.clip_attractive};
+  dt_ = cfg.dt;
+  if (cfg.skin != cfg_.skin) {
+    list_ = NeighborList(cfg.largeDiameter(), cfg.skin);
+    rebuildList();
+  }
+  cfg_ = cfg;
+}
+
 // FIRE (Bitzek et al., PRL 97, 170201, 2006) on the elastic energy only, at zero strain, until the largest
 // force is below 1e-4 k d or 1000 iterations. At φ near jamming some residual overlap may remain.
 void System::relaxOverlaps(bool quiet) {

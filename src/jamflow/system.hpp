@@ -37,6 +37,9 @@ class System {
   void setUniformShearVelocities();
   // Change the shear rate keeping fluctuation velocities (used when continuing from another rate).
   void setShearRate(double rate);
+  // Retarget a restored state to another config of the same system (n, φ, dispersity): shear rate, driving,
+  // contact law, dt and skin change in place; fluctuation velocities and the Lees–Edwards offset are kept.
+  void applyConfig(const Config& cfg);
 
   // One step. With `measure`, the force evaluation also returns the contact measures.
   ContactMeasures step(bool measure);
