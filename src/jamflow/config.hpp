@@ -10,6 +10,7 @@
 // (0.125 for k = 1, ζ = 2, M = 1; runs above it lose stability or energy balance).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -59,5 +60,8 @@ Config parseConfig(const std::string& text, const std::string& origin);
 void applyOverride(Config& cfg, const std::string& assignment);
 
 std::vector<std::string> configKeys();
+
+// Levenshtein distance, for did-you-mean suggestions (also used by the study parser).
+std::size_t editDistance(const std::string& a, const std::string& b);
 
 }  // namespace jamflow
