@@ -53,15 +53,6 @@ void System::setUniformShearVelocities() {
   }
 }
 
-void System::setShearRate(double rate) {
-  std::vector<double> fluct(p_.size());
-  for (std::size_t i = 0; i < p_.size(); ++i) fluct[i] = fluctuationVx(i);
-  const double strain = box_.strain();
-  box_ = LeesEdwardsBox(box_.length(), rate);
-  box_.setStrain(strain);
-  for (std::size_t i = 0; i < p_.size(); ++i) p_.vx[i] = fluct[i] + (sllod_ ? 0.0 : box_.streamingVelocityX(p_.y[i]));
-}
-
 void System::applyConfig(const Config& cfg) {
   std::vector<double> fluct(p_.size());
   for (std::size_t i = 0; i < p_.size(); ++i) fluct[i] = fluctuationVx(i);

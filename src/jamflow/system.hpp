@@ -35,8 +35,6 @@ class System {
   void initialiseRandom(std::uint64_t seed, bool quiet);
   // Fluctuation velocities v = ṙ − u_s(y) set to zero: ṙ = u_s(y) (the uniform-shear start).
   void setUniformShearVelocities();
-  // Change the shear rate keeping fluctuation velocities (used when continuing from another rate).
-  void setShearRate(double rate);
   // Retarget a restored state to another config of the same system (n, φ, dispersity): shear rate, driving,
   // contact law, dt and skin change in place; fluctuation velocities and the Lees–Edwards offset are kept.
   void applyConfig(const Config& cfg);
