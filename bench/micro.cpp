@@ -55,6 +55,13 @@ void Forces_packed(benchmark::State& st) {
     benchmark::DoNotOptimize(p.fx.data());
   }
   perParticle(st, p.size());
+  // Lane occupancy of the sliced-ELL list: listed pairs / slots the kernel visits (1 = no padding).
+  const NeighborList& list = sys.neighborList();
+  double pairs = 0, slots = 0;
+  for (std::size_t g = 0; g < list.groups(); ++g) slots += double(list.groupDepth(g)) * NeighborList::kLanes;
+  for (std::size_t i = 0; i < p.size(); ++i) pairs += list.count(i);
+  st.counters["neighbours"] = pairs / double(p.size());
+  st.counters["lane_occupancy"] = pairs / slots;
 }
 
 void Forces_naive(benchmark::State& st) {

@@ -17,9 +17,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#if defined(__AVX2__)
-#include <immintrin.h>
-#endif
 
 namespace jamflow {
 
@@ -71,35 +68,41 @@ class LeesEdwardsBox {
     dvx -= crossing * velocityJump();
   }
 
-  // Branch-free minimum image for the force kernel (same result as minImage above, also for dvx):
+  // Branch-free minimum image on the lanes of a kernel lane type S (simd.hpp: W separations at once; the
+  // scalar type gives the one-pair form): the same result as minImage above, also for dvx, with
   // c = +1 / −1 / 0 for a partner imaged from above / below / not at all.
-  void minImageBranchless(double& dx, double& dy, double& dz, double& dvx) const {
-    const double c = static_cast<double>(dy > 0.5 * L_) - static_cast<double>(dy < -0.5 * L_);
-    dy -= c * L_;
-    dx -= c * offset_;
-    dvx -= c * rate_ * L_;
-    dx -= L_ * std::nearbyint(dx * inv_L_);
-    dz -= L_ * std::nearbyint(dz * inv_L_);
+  template <class S>
+  void minImageLanes(typename S::V& dx, typename S::V& dy, typename S::V& dz, typename S::V& dvx) const {
+    using V = typename S::V;
+    const V one = S::set1(1.0);
+    const V c = S::sub(S::orZero(S::greater(dy, S::set1(0.5 * L_)), one),
+                       S::orZero(S::less(dy, S::set1(-0.5 * L_)), one));
+    const V l = S::set1(L_);
+    const V inv_l = S::set1(inv_L_);
+    dy = S::sub(dy, S::mul(c, l));
+    dx = S::sub(dx, S::mul(c, S::set1(offset_)));
+    dvx = S::sub(dvx, S::mul(c, S::set1(rate_ * L_)));
+    dx = S::sub(dx, S::mul(l, S::roundNearest(S::mul(dx, inv_l))));
+    dz = S::sub(dz, S::mul(l, S::roundNearest(S::mul(dz, inv_l))));
   }
 
-#if defined(__AVX2__)
-  // The same minimum image on four separations at once (AVX2 lanes), bit-identical to the scalar form.
-  void minImage4(__m256d& dx, __m256d& dy, __m256d& dz, __m256d& dvx) const {
-    const __m256d half_l = _mm256_set1_pd(0.5 * L_);
-    const __m256d one = _mm256_set1_pd(1.0);
-    const __m256d up = _mm256_and_pd(_mm256_cmp_pd(dy, half_l, _CMP_GT_OQ), one);
-    const __m256d down = _mm256_and_pd(_mm256_cmp_pd(dy, _mm256_sub_pd(_mm256_setzero_pd(), half_l), _CMP_LT_OQ), one);
-    const __m256d c = _mm256_sub_pd(up, down);
-    const __m256d l = _mm256_set1_pd(L_);
-    const __m256d inv_l = _mm256_set1_pd(inv_L_);
-    dy = _mm256_sub_pd(dy, _mm256_mul_pd(c, l));
-    dx = _mm256_sub_pd(dx, _mm256_mul_pd(c, _mm256_set1_pd(offset_)));
-    dvx = _mm256_sub_pd(dvx, _mm256_mul_pd(c, _mm256_set1_pd(rate_ * L_)));
-    constexpr int kNearest = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
-    dx = _mm256_sub_pd(dx, _mm256_mul_pd(l, _mm256_round_pd(_mm256_mul_pd(dx, inv_l), kNearest)));
-    dz = _mm256_sub_pd(dz, _mm256_mul_pd(l, _mm256_round_pd(_mm256_mul_pd(dz, inv_l), kNearest)));
+  // Lane forms (simd.hpp lane type S) of the streaming velocity, the SLLOD coupling, and the test whether a
+  // particle must be wrapped (any coordinate outside [0, L)); the wrap itself is the scalar one below.
+  template <class S>
+  typename S::V streamingVelocityXLanes(typename S::V y) const {
+    return S::mul(S::set1(rate_), S::sub(y, S::set1(0.5 * L_)));
   }
-#endif
+  template <class S>
+  typename S::V sllodAccelerationXLanes(typename S::V peculiar_vy) const {
+    return S::mul(S::set1(-rate_), peculiar_vy);
+  }
+  template <class S>
+  typename S::M outsideLanes(typename S::V x, typename S::V y, typename S::V z) const {
+    const typename S::V zero = S::zero(), l = S::set1(L_);
+    return S::either(S::either(S::either(S::less(x, zero), S::greaterEqual(x, l)),
+                               S::either(S::less(y, zero), S::greaterEqual(y, l))),
+                     S::either(S::less(z, zero), S::greaterEqual(z, l)));
+  }
 
   // Bring a particle back into [0,L)^3, applying the Lees–Edwards shift and velocity jump to the lab-frame vx.
   void wrap(double& x, double& y, double& z, double& vx, std::int32_t& ix, std::int32_t& iy, std::int32_t& iz) const {

@@ -3,12 +3,14 @@
 
 #include <fmt/format.h>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <functional>
+#include <utility>
 
 #include "jamflow/errors.hpp"
 #include "jamflow/files.hpp"
@@ -51,15 +53,17 @@ class Writer {
   std::uint64_t size_ = 0;
 };
 
+// Reads the payload in order, from memory or streamed from a file (with a running CRC-32), checking every
+// length against the bytes that remain.
 class Reader {
  public:
-  Reader(const char* d, std::size_t n, const std::string& p) : data(d), size(n), path(p) {}
+  Reader(const char* d, std::size_t n, const std::string& p) : mem_(d), size(n), path(p) {}
+  Reader(std::FILE* f, std::size_t n, const std::string& p) : file_(f), size(n), path(p) {}
   template <class T>
   T pod() {
     T v;
     need(sizeof(T));
-    std::memcpy(&v, data + pos, sizeof(T));
-    pos += sizeof(T);
+    get(&v, sizeof(T));
     return v;
   }
   template <class T>
@@ -68,14 +72,13 @@ class Reader {
     if (expected != SIZE_MAX && n != expected) fail("array length does not match the configuration");
     if (n > (size - pos) / sizeof(T)) fail("an array is longer than the payload (corrupt length)");
     v.resize(n);
-    if (n > 0) std::memcpy(v.data(), data + pos, n * sizeof(T));
-    pos += n * sizeof(T);
+    if (n > 0) get(v.data(), n * sizeof(T));
   }
   std::string str() {
     const auto n = pod<std::uint64_t>();
     need(n);
-    std::string s(data + pos, n);
-    pos += n;
+    std::string s(n, '\0');
+    if (n > 0) get(s.data(), n);
     return s;
   }
   [[noreturn]] void fail(const char* what) const {
@@ -84,37 +87,88 @@ class Reader {
   void need(std::size_t n) const {
     if (n > size - pos) fail("payload shorter than its contents (truncated)");
   }
-  const char* data;
+  std::uint32_t crc() const { return crc_; }
+
+ private:
+  void get(void* dst, std::size_t n) {
+    if (mem_) {
+      std::memcpy(dst, mem_ + pos, n);
+    } else {
+      if (std::fread(dst, 1, n, file_) != n) fail("read error or file shorter than its header says");
+      crc_ = crc32(dst, n, crc_);
+    }
+    pos += n;
+  }
+  const char* mem_ = nullptr;
+  std::FILE* file_ = nullptr;
+  std::uint32_t crc_ = 0;
+
+ public:
   std::size_t size;
   std::size_t pos = 0;
   std::string path;
 };
 
-// Validates the header and returns a reader over the payload.
-Reader openPayload(const std::string& bytes, const std::string& path) {
+struct Header {
+  std::uint64_t payload;
+  std::uint32_t crc;
+};
+
+// Validates the header against the file's actual size (bytes after the header).
+Header parseHeader(const char* head, std::size_t available, std::uint64_t actual_payload, const std::string& path) {
   auto fail = [&](const std::string& what) {
     throw InputError(fmt::format("checkpoint '{}' is unusable: {}", path, what));
   };
-  if (bytes.size() < kHeader) fail("file is shorter than the header (truncated)");
-  if (std::memcmp(bytes.data(), kMagic, 8) != 0) fail("not a jamflow checkpoint (bad magic)");
-  std::uint32_t version;
-  std::uint64_t payload;
-  std::uint32_t crc;
-  std::memcpy(&version, bytes.data() + 8, 4);
-  std::uint32_t reserved;
-  std::memcpy(&reserved, bytes.data() + 12, 4);
-  std::memcpy(&payload, bytes.data() + 16, 8);
-  std::memcpy(&crc, bytes.data() + 24, 4);
+  if (available < kHeader) fail("file is shorter than the header (truncated)");
+  if (std::memcmp(head, kMagic, 8) != 0) fail("not a jamflow checkpoint (bad magic)");
+  std::uint32_t version, reserved;
+  Header h{};
+  std::memcpy(&version, head + 8, 4);
+  std::memcpy(&reserved, head + 12, 4);
+  std::memcpy(&h.payload, head + 16, 8);
+  std::memcpy(&h.crc, head + 24, 4);
   if (version > kCheckpointVersion)
     fail(fmt::format("written by a newer jamflow (format version {}, this build reads up to {})", version,
                      kCheckpointVersion));
   if (version < 1) fail(fmt::format("unknown format version {}", version));
   if (reserved != 0) fail("corrupt header (reserved field is not zero)");
-  if (payload != bytes.size() - kHeader)
-    fail(fmt::format("size {} does not match the header's {} (truncated or padded)", bytes.size() - kHeader, payload));
-  if (crc32(bytes.data() + kHeader, payload) != crc) fail("checksum mismatch (the file is corrupt)");
-  return Reader(bytes.data() + kHeader, payload, path);
+  if (h.payload != actual_payload)
+    fail(fmt::format("size {} does not match the header's {} (truncated or padded)", actual_payload, h.payload));
+  return h;
 }
+
+// Validates the header and returns a reader over the payload.
+Reader openPayload(const std::string& bytes, const std::string& path) {
+  const Header h = parseHeader(bytes.data(), bytes.size(), bytes.size() < kHeader ? 0 : bytes.size() - kHeader, path);
+  if (crc32(bytes.data() + kHeader, h.payload) != h.crc)
+    throw InputError(fmt::format("checkpoint '{}' is unusable: checksum mismatch (the file is corrupt)", path));
+  return Reader(bytes.data() + kHeader, h.payload, path);
+}
+
+// An open checkpoint file positioned at its payload, header validated (not yet the CRC).
+struct OpenFile {
+  std::FILE* f = nullptr;
+  Header header{};
+  OpenFile(const OpenFile&) = delete;
+  OpenFile& operator=(const OpenFile&) = delete;
+  explicit OpenFile(const std::string& path) {
+    f = std::fopen(path.c_str(), "rb");
+    if (!f) throw InputError(fmt::format("cannot read '{}': {}", path, std::strerror(errno)));
+    try {
+      struct stat st {};
+      if (::fstat(::fileno(f), &st) != 0 || !S_ISREG(st.st_mode))
+        throw InputError(fmt::format("cannot read '{}': not a regular file", path));
+      const auto total = static_cast<std::uint64_t>(st.st_size);
+      char head[kHeader];
+      const std::size_t got = std::fread(head, 1, kHeader, f);
+      header = parseHeader(head, got, got < kHeader ? 0 : total - kHeader, path);
+    } catch (...) {
+      std::fclose(f);
+      throw;
+    }
+  }
+  ~OpenFile() { std::fclose(f); }
+};
 
 }  // namespace
 
@@ -189,13 +243,9 @@ void writeCheckpointFile(const std::string& path, System& sys, const RunState& r
   replaceFile(tmp, path);
 }
 
-std::string checkpointConfig(const std::string& bytes, const std::string& path) {
-  Reader r = openPayload(bytes, path);
-  return r.str();
-}
+namespace {
 
-void deserializeCheckpoint(const std::string& bytes, const std::string& path, System& sys, RunState& run) {
-  Reader r = openPayload(bytes, path);
+void readPayload(Reader& r, System& sys, RunState& run) {
   run.config_toml = r.str();
   sys.setStepCount(r.pod<std::int64_t>());
   sys.box().setStrain(r.pod<double>());
@@ -214,7 +264,7 @@ void deserializeCheckpoint(const std::string& bytes, const std::string& path, Sy
     if (j >= n) r.fail("neighbour index out of range");
   for (std::uint32_t c : nl.count)
     if (c > nl.stride) r.fail("neighbour count out of range");
-  sys.neighborList().restore(nl);
+  sys.neighborList().restore(std::move(nl));
   run.start_strain = r.pod<double>();
   r.vec(run.samples);
   if (run.samples.size() % ThermoSample::kFields != 0) r.fail("thermo sample block has a wrong length");
@@ -225,6 +275,49 @@ void deserializeCheckpoint(const std::string& bytes, const std::string& path, Sy
   run.wall_seconds = r.pod<double>();
   r.vec(run.analysis);
   if (r.pos != r.size) r.fail("trailing bytes after the payload");
+}
+
+}  // namespace
+
+std::string checkpointConfig(const std::string& bytes, const std::string& path) {
+  Reader r = openPayload(bytes, path);
+  return r.str();
+}
+
+void deserializeCheckpoint(const std::string& bytes, const std::string& path, System& sys, RunState& run) {
+  Reader r = openPayload(bytes, path);
+  readPayload(r, sys, run);
+}
+
+std::string checkpointFileConfig(const std::string& path) {
+  std::string config;
+  {
+    OpenFile file(path);
+    std::vector<char> chunk(std::size_t{1} << 20);
+    std::uint32_t crc = 0;
+    for (std::uint64_t left = file.header.payload; left > 0;) {
+      const std::size_t want = static_cast<std::size_t>(std::min<std::uint64_t>(left, chunk.size()));
+      if (std::fread(chunk.data(), 1, want, file.f) != want)
+        throw InputError(fmt::format("checkpoint '{}' is unusable: read error", path));
+      crc = crc32(chunk.data(), want, crc);
+      left -= want;
+    }
+    if (crc != file.header.crc)
+      throw InputError(fmt::format("checkpoint '{}' is unusable: checksum mismatch (the file is corrupt)", path));
+  }
+  OpenFile file(path);
+  Reader r(file.f, file.header.payload, path);
+  return r.str();
+}
+
+void deserializeCheckpointFile(const std::string& path, System& sys, RunState& run) {
+  OpenFile file(path);
+  Reader r(file.f, file.header.payload, path);
+  readPayload(r, sys, run);
+  if (r.crc() != file.header.crc)
+    throw InputError(fmt::format("checkpoint '{}' is unusable: checksum mismatch (the file is corrupt or changed "
+                                 "while being read)",
+                                 path));
 }
 
 }  // namespace jamflow

@@ -37,5 +37,10 @@ void writeCheckpointFile(const std::string& path, System& sys, const RunState& r
 void deserializeCheckpoint(const std::string& bytes, const std::string& path, System& sys, RunState& run);
 // Reads only the config TOML stored in a checkpoint (validates the file fully).
 std::string checkpointConfig(const std::string& bytes, const std::string& path);
+// The same two for a file, streamed in chunks (never held in memory: peak memory at N = 1e6).
+// checkpointFileConfig validates header, size and CRC; deserializeCheckpointFile reads the state straight
+// into `sys` and checks the CRC at the end (on an error `sys` is left partly overwritten: discard it).
+std::string checkpointFileConfig(const std::string& path);
+void deserializeCheckpointFile(const std::string& path, System& sys, RunState& run);
 
 }  // namespace jamflow

@@ -1,6 +1,8 @@
 // Files: atomic replace (tmp + fsync + rename + dir fsync), an fsync-able append log, CRC-32.
 #include "jamflow/files.hpp"
 
+#include <zlib.h>
+
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <sys/stat.h>
@@ -119,19 +121,8 @@ void AppendFile::close() {
 }
 
 std::uint32_t crc32(const void* data, std::size_t n, std::uint32_t crc) {
-  static const auto table = [] {
-    std::array<std::uint32_t, 256> t{};
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
-  crc = ~crc;
-  const auto* b = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < n; ++i) crc = table[(crc ^ b[i]) & 0xFF] ^ (crc >> 8);
-  return ~crc;
+  // zlib's CRC-32 (same polynomial and convention as the bytewise table, several times faster).
+  return static_cast<std::uint32_t>(::crc32_z(crc, static_cast<const Bytef*>(data), n));
 }
 
 }  // namespace jamflow

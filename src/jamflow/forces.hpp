@@ -4,9 +4,11 @@
 //   contact pressure tensor  Σ_{i<j} r_ij,α F_ij,β  split into elastic (k h n) and dashpot parts,
 //   elastic energy Σ k h²/2, dissipation rate Σ −f_dash v_n, contact count.
 // The kernel reads a packed copy of the state (KernelParticle: position, radius, velocity in one 64-byte
-// line, so each neighbour costs one cache line) and is branch-free over the neighbours: non-touching pairs
-// are masked, not skipped. The full list visits every pair twice and sums each particle's force in list
-// order: race-free under OpenMP and bit-identical for any thread count. Reductions use fixed blocks.
+// line, so each neighbour costs one cache line), treats W = simd::kKernelLanes particles per vector (one
+// neighbour column of the list's sliced ELL per iteration) and is branch-free over the neighbours:
+// non-touching pairs are masked, not skipped. The full list visits every pair twice and each particle sums
+// its force in list order: race-free under OpenMP and bit-identical for any thread count. Reductions use
+// fixed blocks.
 #pragma once
 
 #include <array>
@@ -34,11 +36,6 @@ struct VelocityView {
   const double* vx;
   const double* vy;
   const double* vz;
-};
-
-struct alignas(64) KernelParticle {
-  double x, y, z, radius;
-  double vx, vy, vz, pad;
 };
 
 // Fast path. Writes p.fx, p.fy, p.fz. Returns measures only when `measure` is true.

@@ -144,13 +144,30 @@ bool NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box) {
 
 void NeighborList::compact() {
   const std::size_t n = count_.size();
-  compact_offset_.resize(n + 1);
-  compact_offset_[0] = 0;
-  for (std::size_t i = 0; i < n; ++i) compact_offset_[i + 1] = compact_offset_[i] + count_[i];
-  compact_index_.resize(compact_offset_[n]);
+  const std::size_t ngroups = (n + kLanes - 1) / kLanes;
+  group_depth_.assign(ngroups, 0);
+  lane_count_.assign(ngroups * kLanes, 0);
+  group_offset_.resize(ngroups + 1);
+  group_offset_[0] = 0;
+  for (std::size_t g = 0; g < ngroups; ++g) {
+    std::uint32_t depth = 0;
+    for (std::size_t i = g * kLanes; i < std::min(n, (g + 1) * kLanes); ++i) {
+      lane_count_[i] = count_[i];
+      depth = std::max(depth, count_[i]);
+    }
+    group_depth_[g] = depth;
+    group_offset_[g + 1] = group_offset_[g] + std::uint64_t{depth} * kLanes;
+  }
+  group_index_.resize(group_offset_[ngroups]);
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i)
-    std::copy_n(index_.data() + i * stride_, count_[i], compact_index_.data() + compact_offset_[i]);
+  for (std::size_t g = 0; g < ngroups; ++g) {
+    std::uint32_t* out = group_index_.data() + group_offset_[g];
+    for (std::uint32_t k = 0; k < group_depth_[g]; ++k)
+      for (unsigned l = 0; l < kLanes; ++l) {
+        const std::size_t i = std::min(g * kLanes + l, n - 1);
+        out[k * kLanes + l] = k < lane_count_[g * kLanes + l] ? index_[i * stride_ + k] : static_cast<std::uint32_t>(i);
+      }
+  }
 }
 
 bool NeighborList::needsRebuild(double max_nonaffine_displacement_sq, const LeesEdwardsBox& box) const {

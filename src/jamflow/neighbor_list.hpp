@@ -8,14 +8,19 @@
 // are gathered from the 27-cell stencil; for rows that wrap in y the stencil's x-range is shifted by ∓Δ
 // (the Lees–Edwards offset) per particle, so no extra rebuild is needed when the offset moves.
 // Storage: filled with a fixed stride per particle ("ELL", grown automatically if a particle overflows; this is
-// also the checkpointed form), then compacted to CSR for the force kernel.
+// also the checkpointed form), then compacted for the force kernel into a sliced ELL: particles in groups of
+// W = simd::kKernelLanes consecutive (spatially sorted) rows; group g holds depth_g = max count in the group
+// columns of W indices, column k = every lane's k-th neighbour (a lane past its count repeats its own index,
+// which the kernel masks). The kernel then treats W particles per vector, one column per iteration.
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "jamflow/box.hpp"
 #include "jamflow/particles.hpp"
+#include "jamflow/simd.hpp"
 
 namespace jamflow {
 
@@ -36,9 +41,18 @@ class NeighborList {
   bool needsRebuild(double max_nonaffine_displacement_sq, const LeesEdwardsBox& box) const;
 
   std::uint32_t stride() const { return stride_; }
-  // Compact (CSR) view used by the force kernel: no padding, so each step streams only the real pairs.
-  const std::uint32_t* neighbors(std::size_t i) const { return compact_index_.data() + compact_offset_[i]; }
+  // Neighbours of particle i: count(i) indices.
+  const std::uint32_t* neighbors(std::size_t i) const { return index_.data() + i * stride_; }
   std::uint32_t count(std::size_t i) const { return count_[i]; }
+
+  // Kernel layout (sliced ELL, see above): groups of kLanes particles starting at g * kLanes.
+  static constexpr unsigned kLanes = simd::kKernelLanes;
+  std::size_t groups() const { return group_depth_.size(); }
+  std::uint32_t groupDepth(std::size_t g) const { return group_depth_[g]; }
+  // depth × kLanes indices, column-major: element k * kLanes + l is lane l's k-th neighbour.
+  const std::uint32_t* groupIndices(std::size_t g) const { return group_index_.data() + group_offset_[g]; }
+  // kLanes counts (0 for lanes past the last particle).
+  const std::uint32_t* laneCounts(std::size_t g) const { return lane_count_.data() + g * kLanes; }
   std::size_t builds() const { return builds_; }
   double buildStrain() const { return build_strain_; }
 
@@ -53,12 +67,12 @@ class NeighborList {
   const std::vector<std::uint32_t>& counts() const { return count_; }
   const std::vector<std::uint32_t>& indices() const { return index_; }
   State state() const { return {stride_, build_strain_, builds_, count_, index_}; }
-  void restore(const State& s) {
+  void restore(State&& s) {
     stride_ = s.stride;
     build_strain_ = s.build_strain;
     builds_ = s.builds;
-    count_ = s.count;
-    index_ = s.index;
+    count_ = std::move(s.count);
+    index_ = std::move(s.index);
     compact();
   }
 
@@ -67,7 +81,7 @@ class NeighborList {
  private:
   void binParticles(const Particles& p, const LeesEdwardsBox& box);
   bool fillList(const Particles& p, const LeesEdwardsBox& box);
-  void compact();  // ELL (count_, index_) → CSR (compact_offset_, compact_index_)
+  void compact();  // ELL (count_, index_) → sliced ELL (group_*, lane_count_)
 
   double range_ = 1.0;
   double skin_ = 0.3;
@@ -84,8 +98,10 @@ class NeighborList {
   std::vector<std::int64_t> scratch_id_;
   std::vector<std::uint32_t> count_;
   std::vector<std::uint32_t> index_;
-  std::vector<std::uint64_t> compact_offset_;
-  std::vector<std::uint32_t> compact_index_;
+  std::vector<std::uint64_t> group_offset_;
+  std::vector<std::uint32_t> group_depth_;
+  std::vector<std::uint32_t> lane_count_;
+  std::vector<std::uint32_t> group_index_;
 };
 
 }  // namespace jamflow

@@ -66,7 +66,9 @@ ThermoSample measureThermo(const System& sys, const ContactMeasures& c, double r
     kin[3] += ux * uy;
     kin[4] += ux * uz;
     kin[5] += uy * uz;
-    const int layer = std::min(kLayers - 1, static_cast<int>(p.y[i] / L * kLayers));
+    // Clamped (a non-finite y of a blown-up state lands in layer 0; the health check then reports it).
+    const double f = p.y[i] / L * kLayers;
+    const int layer = f >= 0.0 ? std::min(kLayers - 1, static_cast<int>(std::min(f, double{kLayers}))) : 0;
     sum[layer] += ux + mx;
     count[layer] += 1.0;
   }

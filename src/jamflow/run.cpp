@@ -61,17 +61,16 @@ void writeCheckpoint(const RunDirectory& d, System& sys, RunState& state, Append
   writeCheckpointFile(cur, sys, state);
 }
 
-// Loads the newest readable checkpoint of a run directory.
-std::string readCheckpointBytes(const RunDirectory& d, std::string& used_path) {
+// Finds the newest readable checkpoint of a run directory (validated by streaming it); returns its config.
+std::string findCheckpoint(const RunDirectory& d, std::string& used_path) {
   std::string first_error;
   for (const char* name : {"checkpoint.bin", "checkpoint.prev.bin"}) {
     const std::string p = d.path(name);
     if (!fileExists(p)) continue;
-    std::string bytes = readFile(p);
     try {
-      checkpointConfig(bytes, p);
+      std::string config = checkpointFileConfig(p);
       used_path = p;
-      return bytes;
+      return config;
     } catch (const InputError& e) {
       if (first_error.empty()) first_error = e.what();
     }
@@ -129,8 +128,8 @@ int runCommand(const RunOptions& opts) {
     }
     cfg.validate();
     sys = System(cfg);
-    const std::string bytes = readCheckpointBytes(dir, resumed_from);
-    deserializeCheckpoint(bytes, resumed_from, sys, state);
+    findCheckpoint(dir, resumed_from);
+    deserializeCheckpointFile(resumed_from, sys, state);
     const std::string current = dir.path("checkpoint.bin");
     if (resumed_from != current && fileExists(current)) {
       // checkpoint.bin is unreadable: keep it for inspection, but never let it replace the good previous one.
@@ -159,8 +158,7 @@ int runCommand(const RunOptions& opts) {
     if (!opts.from_dir.empty()) {
       const RunDirectory from(opts.from_dir);
       std::string used;
-      std::string bytes = readCheckpointBytes(from, used);
-      const Config src = parseConfig(checkpointConfig(bytes, used), used);
+      const Config src = parseConfig(findCheckpoint(from, used), used);
       if (src.n != cfg.n || src.phi != cfg.phi || src.dispersity != cfg.dispersity)
         throw InputError(fmt::format("--from '{}': its system (n, phi, dispersity) differs from this config",
                                      opts.from_dir));
@@ -168,9 +166,8 @@ int runCommand(const RunOptions& opts) {
       sys = System(src);
       {
         RunState ignored;
-        deserializeCheckpoint(bytes, used, sys, ignored);
+        deserializeCheckpointFile(used, sys, ignored);
       }
-      std::string().swap(bytes);
       sys.applyConfig(cfg);
       sys.setStepCount(0);
       for (auto* a : {&sys.particles().dx_na, &sys.particles().dy_na, &sys.particles().dz_na})

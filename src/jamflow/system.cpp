@@ -168,68 +168,108 @@ void System::packState(double half_dt) {
   }
 }
 
+namespace {
+
+// Raw views of the arrays the drift reads and writes.
+struct DriftArrays {
+  double *x, *y, *z, *vx, *vy, *vz;
+  const double *fx, *fy, *fz, *radius;
+  double *nax, *nay, *naz, *nlx, *nly, *nlz;
+  std::int32_t *imx, *imy, *imz;
+  KernelParticle* packed;
+};
+
+// Drift of the W particles starting at i (lane type S; the scalar type does one), equations in system.hpp.
+// Wrapping is rare (a few particles per step cross a face): it is done lane by lane by the box, only in
+// vectors where some particle left the box.
+template <class S, bool Sllod>
+inline void driftLanes(const DriftArrays& a, std::size_t i, const LeesEdwardsBox& box, double dt, double inv_m,
+                       typename S::V& max_disp2) {
+  using V = typename S::V;
+  const V half = S::set1(0.5 * dt), step = S::set1(dt), im = S::set1(inv_m);
+  const V fx = S::loadu(a.fx + i), fy = S::loadu(a.fy + i), fz = S::loadu(a.fz + i);
+  const V vy0 = S::loadu(a.vy + i);
+  const V ay = S::mul(fy, im), az = S::mul(fz, im);
+  V ax = S::mul(fx, im);
+  if constexpr (Sllod) ax = S::add(ax, box.sllodAccelerationXLanes<S>(vy0));
+  const V hx = S::add(S::loadu(a.vx + i), S::mul(half, ax));
+  const V hy = S::add(vy0, S::mul(half, ay));
+  const V hz = S::add(S::loadu(a.vz + i), S::mul(half, az));
+  const V y0 = S::loadu(a.y + i);
+  const V u_mid = box.streamingVelocityXLanes<S>(S::add(y0, S::mul(half, hy)));
+  // Nonaffine displacement over the straight drift: (lab velocity − streaming velocity at mid-step) dt.
+  const V ddx = S::mul(Sllod ? hx : S::sub(hx, u_mid), step);
+  const V ddy = S::mul(hy, step), ddz = S::mul(hz, step);
+  S::storeu(a.nax + i, S::add(S::loadu(a.nax + i), ddx));
+  S::storeu(a.nay + i, S::add(S::loadu(a.nay + i), ddy));
+  S::storeu(a.naz + i, S::add(S::loadu(a.naz + i), ddz));
+  const V nlx = S::add(S::loadu(a.nlx + i), ddx);
+  const V nly = S::add(S::loadu(a.nly + i), ddy);
+  const V nlz = S::add(S::loadu(a.nlz + i), ddz);
+  S::storeu(a.nlx + i, nlx);
+  S::storeu(a.nly + i, nly);
+  S::storeu(a.nlz + i, nlz);
+  max_disp2 = S::max(max_disp2, S::add(S::add(S::mul(nlx, nlx), S::mul(nly, nly)), S::mul(nlz, nlz)));
+  const V lab_hx = Sllod ? S::add(hx, u_mid) : hx;
+  V px = S::add(S::loadu(a.x + i), S::mul(step, lab_hx));
+  V py = S::add(y0, S::mul(step, hy));
+  V pz = S::add(S::loadu(a.z + i), S::mul(step, hz));
+  V wx = hx;
+  if (S::any(box.outsideLanes<S>(px, py, pz))) {
+    alignas(64) double tx[S::W], ty[S::W], tz[S::W], tv[S::W];
+    S::storeu(tx, px);
+    S::storeu(ty, py);
+    S::storeu(tz, pz);
+    S::storeu(tv, wx);
+    for (unsigned l = 0; l < S::W; ++l) {
+      if constexpr (Sllod)
+        box.wrapPeculiar(tx[l], ty[l], tz[l], a.imx[i + l], a.imy[i + l], a.imz[i + l]);
+      else
+        box.wrap(tx[l], ty[l], tz[l], tv[l], a.imx[i + l], a.imy[i + l], a.imz[i + l]);
+    }
+    px = S::loadu(tx);
+    py = S::loadu(ty);
+    pz = S::loadu(tz);
+    wx = S::loadu(tv);
+  }
+  S::storeu(a.x + i, px);
+  S::storeu(a.y + i, py);
+  S::storeu(a.z + i, pz);
+  S::storeu(a.vx + i, wx);
+  S::storeu(a.vy + i, hy);
+  S::storeu(a.vz + i, hz);
+  // Predicted velocity for the kernel (lab frame; for SLLOD the peculiar velocity plus the streaming profile).
+  const V pred_x = Sllod ? S::add(S::add(wx, S::mul(half, S::add(S::mul(fx, im), box.sllodAccelerationXLanes<S>(hy)))),
+                                  box.streamingVelocityXLanes<S>(py))
+                         : S::add(wx, S::mul(half, ax));
+  S::storeRecords(a.packed + i, {px, py, pz, S::loadu(a.radius + i), pred_x, S::add(hy, S::mul(half, ay)),
+                                 S::add(hz, S::mul(half, az))});
+}
+
+}  // namespace
+
 template <bool Sllod>
 double System::drift(double dt) {
+  using L = simd::Lanes;
   const std::size_t n = p_.size();
-  const double half = 0.5 * dt;
+  const DriftArrays a{p_.x.data(),     p_.y.data(),     p_.z.data(),     p_.vx.data(),    p_.vy.data(),
+                      p_.vz.data(),    p_.fx.data(),    p_.fy.data(),    p_.fz.data(),    p_.radius.data(),
+                      p_.dx_na.data(), p_.dy_na.data(), p_.dz_na.data(), p_.dx_nl.data(), p_.dy_nl.data(),
+                      p_.dz_nl.data(), p_.ix.data(),    p_.iy.data(),    p_.iz.data(),    packed_.data()};
   const double inv_m = 1.0 / p_.mass;
+  const std::size_t nvec = n / L::W;
   double max_disp2 = 0.0;
-  double* __restrict x = p_.x.data();
-  double* __restrict y = p_.y.data();
-  double* __restrict z = p_.z.data();
-  double* __restrict vx = p_.vx.data();
-  double* __restrict vy = p_.vy.data();
-  double* __restrict vz = p_.vz.data();
-  const double* __restrict fx = p_.fx.data();
-  const double* __restrict fy = p_.fy.data();
-  const double* __restrict fz = p_.fz.data();
-  const double* __restrict rad = p_.radius.data();
-  double* __restrict nax = p_.dx_na.data();
-  double* __restrict nay = p_.dy_na.data();
-  double* __restrict naz = p_.dz_na.data();
-  double* __restrict nlx = p_.dx_nl.data();
-  double* __restrict nly = p_.dy_nl.data();
-  double* __restrict nlz = p_.dz_nl.data();
-  std::int32_t* __restrict imx = p_.ix.data();
-  std::int32_t* __restrict imy = p_.iy.data();
-  std::int32_t* __restrict imz = p_.iz.data();
-  KernelParticle* __restrict out = packed_.data();
-  const LeesEdwardsBox& box = box_;
-#pragma omp parallel for schedule(static) reduction(max : max_disp2)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double ay = fy[i] * inv_m, az = fz[i] * inv_m;
-    const double ax = fx[i] * inv_m + (Sllod ? box.sllodAccelerationX(vy[i]) : 0.0);
-    const double hx = vx[i] + half * ax;
-    const double hy = vy[i] + half * ay;
-    const double hz = vz[i] + half * az;
-    const double y_mid = y[i] + half * hy;
-    // Nonaffine displacement over the straight drift: (lab velocity − streaming velocity at mid-step) dt.
-    const double ddx = (Sllod ? hx : hx - box.streamingVelocityX(y_mid)) * dt;
-    const double ddy = hy * dt;
-    const double ddz = hz * dt;
-    nax[i] += ddx;
-    nay[i] += ddy;
-    naz[i] += ddz;
-    nlx[i] += ddx;
-    nly[i] += ddy;
-    nlz[i] += ddz;
-    max_disp2 = std::max(max_disp2, nlx[i] * nlx[i] + nly[i] * nly[i] + nlz[i] * nlz[i]);
-    const double lab_hx = Sllod ? hx + box.streamingVelocityX(y_mid) : hx;
-    double px = x[i] + dt * lab_hx, py = y[i] + dt * hy, pz = z[i] + dt * hz;
-    double wx = hx;
-    if constexpr (Sllod)
-      box.wrapPeculiar(px, py, pz, imx[i], imy[i], imz[i]);
-    else
-      box.wrap(px, py, pz, wx, imx[i], imy[i], imz[i]);
-    x[i] = px;
-    y[i] = py;
-    z[i] = pz;
-    vx[i] = wx;
-    vy[i] = hy;
-    vz[i] = hz;
-    const double pred_x = Sllod ? wx + half * (fx[i] * inv_m + box.sllodAccelerationX(hy)) + box.streamingVelocityX(py)
-                                : wx + half * ax;
-    out[i] = {px, py, pz, rad[i], pred_x, hy + half * ay, hz + half * az, 0.0};
+#pragma omp parallel reduction(max : max_disp2)
+  {
+    L::V local = L::zero();
+#pragma omp for schedule(static) nowait
+    for (std::size_t c = 0; c < nvec; ++c) driftLanes<L, Sllod>(a, c * L::W, box_, dt, inv_m, local);
+    max_disp2 = std::max(max_disp2, L::maxLane(local));
+  }
+  for (std::size_t i = nvec * L::W; i < n; ++i) {
+    double local = 0.0;
+    driftLanes<simd::Scalar, Sllod>(a, i, box_, dt, inv_m, local);
+    max_disp2 = std::max(max_disp2, local);
   }
   return max_disp2;
 }
