@@ -104,6 +104,16 @@ class LeesEdwardsBox {
                      S::either(S::less(z, zero), S::greaterEqual(z, l)));
   }
 
+  // True when every lane's particle is at least `margin` from every face: then for any partner closer than
+  // `margin` the plain difference is already the minimum image (no periodic or Lees–Edwards shift).
+  template <class S>
+  bool interiorLanes(typename S::V x, typename S::V y, typename S::V z, double margin) const {
+    const typename S::V lo = S::set1(margin), hi = S::set1(L_ - margin);
+    return !S::any(S::either(S::either(S::either(S::less(x, lo), S::greater(x, hi)),
+                                       S::either(S::less(y, lo), S::greater(y, hi))),
+                             S::either(S::less(z, lo), S::greater(z, hi))));
+  }
+
   // Bring a particle back into [0,L)^3, applying the Lees–Edwards shift and velocity jump to the lab-frame vx.
   void wrap(double& x, double& y, double& z, double& vx, std::int32_t& ix, std::int32_t& iy, std::int32_t& iz) const {
     wrapImpl<true>(x, y, z, vx, ix, iy, iz);

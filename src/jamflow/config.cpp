@@ -149,7 +149,8 @@ double Config::maxStableDt() const {
 void Config::validate() const {
   auto fail = [](const std::string& msg) { throw InputError(msg); };
   if (n < 2) fail(fmt::format("system.n = {} is impossible: need at least 2 particles", n));
-  if (n > 2000000000LL) fail(fmt::format("system.n = {} is too large (at most 2e9)", n));
+  // The force kernel addresses neighbour records by 32-bit offsets in doubles (8 per record): n < 2^29.
+  if (n > 500000000LL) fail(fmt::format("system.n = {} is too large (at most 5e8)", n));
   if (!(phi > 0.0) || !(phi < 1.0)) fail(fmt::format("system.phi = {} must lie in (0, 1)", phi));
   if (dispersity != "mono" && dispersity != "bi")
     fail(fmt::format("system.dispersity = \"{}\" is unknown: allowed \"mono\" or \"bi\"", dispersity));

@@ -58,6 +58,8 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
   const bool clip = law.clip_attractive;
   const double kick = kick_dt / p.mass;
   const V kick_v = S::set1(kick);
+  // Listed partners stay within r_list + skin of each other until the next build (the rebuild rule).
+  const double margin = list.listRadius() + list.skin();
 
   // Reductions in fixed blocks of particles, so the measures too are independent of the thread count.
   constexpr std::size_t kBlockGroups = 1024 / W;
@@ -77,10 +79,13 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
     for (std::size_t g = b * kBlockGroups; g < gend; ++g) {
       const std::size_t i0 = g * W;
       std::uint32_t self[W];
-      for (unsigned l = 0; l < W; ++l) self[l] = static_cast<std::uint32_t>(std::min(i0 + l, n - 1));
+      for (unsigned l = 0; l < W; ++l)
+        self[l] = NeighborList::kRecordStride * static_cast<std::uint32_t>(std::min(i0 + l, n - 1));
       const typename S::Records me = S::gather(P, self);
+      // Far from every face, listed partners need no minimum image (the result would be bit-identical).
+      const bool interior = box.interiorLanes<S>(me.x, me.y, me.z, margin);
       const std::uint32_t* __restrict counts = list.laneCounts(g);
-      const std::uint32_t* __restrict column = list.groupIndices(g);
+      const std::uint32_t* __restrict column = list.groupOffsets(g);
       const std::uint32_t depth = list.groupDepth(g);
       V ax = zero, ay = zero, az = zero;
       for (std::uint32_t kk = 0; kk < depth; ++kk, column += W) {
@@ -88,7 +93,7 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
         V dx = S::sub(me.x, o.x), dy = S::sub(me.y, o.y), dz = S::sub(me.z, o.z);
         V dvx = S::sub(me.vx, o.vx);
         const V dvy = S::sub(me.vy, o.vy), dvz = S::sub(me.vz, o.vz);
-        box.minImageLanes<S>(dx, dy, dz, dvx);
+        if (!interior) box.minImageLanes<S>(dx, dy, dz, dvx);
         const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
         const V dist = S::add(me.radius, o.radius);
         const M touching = S::both(S::lanesBelowCount(kk, counts), S::less(r2, S::mul(dist, dist)));

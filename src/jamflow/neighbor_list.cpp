@@ -47,7 +47,7 @@ void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
     ++cell_start_[c + 1];
   }
   for (std::size_t c = 0; c < ncells; ++c) cell_start_[c + 1] += cell_start_[c];
-  cell_items_.resize(n);
+  cell_items_.assign(n + simd::kKernelLanes, 0);  // padded: the fill reads whole vectors of indices
   order_.assign(cell_start_.begin(), cell_start_.end() - 1);  // running insert positions
   for (std::size_t i = 0; i < n; ++i) cell_items_[order_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
 }
@@ -55,13 +55,13 @@ void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
 void NeighborList::build(Particles& p, const LeesEdwardsBox& box) {
   binParticles(p, box);
   // cell_items_ is a stable counting sort of the particles by cell: apply it as the new storage order.
-  order_.assign(cell_items_.begin(), cell_items_.end());
+  order_.assign(cell_items_.begin(), cell_items_.begin() + static_cast<std::ptrdiff_t>(p.size()));
   p.permute(order_, scratch_real_, scratch_id_);
   for (std::size_t k = 0; k < p.size(); ++k) cell_items_[k] = static_cast<std::uint32_t>(k);
   // cell_of_ must follow the permutation too.
   for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c)
     for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_of_[k] = static_cast<std::uint32_t>(c);
-  while (!fillList(p, box)) {
+  while (!fillList(p, box, true)) {
   }
   compact();
   build_strain_ = box.strain();
@@ -70,34 +70,69 @@ void NeighborList::build(Particles& p, const LeesEdwardsBox& box) {
 
 void NeighborList::buildWithoutSorting(const Particles& p, const LeesEdwardsBox& box) {
   binParticles(p, box);
-  while (!fillList(p, box)) {
+  while (!fillList(p, box, false)) {
   }
   compact();
   build_strain_ = box.strain();
   ++builds_;
 }
 
-bool NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box) {
+bool NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool sorted) {
+  using S = simd::Lanes;
+  using V = S::V;
+  using M = S::M;
   const std::size_t n = p.size();
   count_.resize(n);
   index_.resize(n * stride_);
+  // Candidates are read in cell order, so every stencil row is one or two contiguous ranges. Sorted storage
+  // is already in cell order; otherwise a cell-ordered copy of the positions is made.
+  const double* xs = p.x.data();
+  const double* ys = p.y.data();
+  const double* zs = p.z.data();
+  if (!sorted) {
+    for (auto* a : {&sorted_x_, &sorted_y_, &sorted_z_}) a->resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      sorted_x_[k] = p.x[cell_items_[k]];
+      sorted_y_[k] = p.y[cell_items_[k]];
+      sorted_z_[k] = p.z[cell_items_[k]];
+    }
+    xs = sorted_x_.data();
+    ys = sorted_y_.data();
+    zs = sorted_z_.data();
+    order_.resize(n);  // free after binning: reused as the inverse (particle → place in cell order)
+    for (std::size_t k = 0; k < n; ++k) order_[cell_items_[k]] = static_cast<std::uint32_t>(k);
+  }
+  const std::uint32_t* place = sorted ? nullptr : order_.data();
+  const std::uint32_t* items = cell_items_.data();  // padded by a vector: compressIndices reads W entries
+  const V r_list_sq = S::set1(listRadius() * listRadius()), zero = S::zero();
   const double r_list = listRadius();
-  const double r_list_sq = r_list * r_list;
   const double inv_w = 1.0 / cell_width_;
   const int nc = ncell_;
   std::uint32_t overflow = 0;
-  const double* __restrict px = p.x.data();
-  const double* __restrict py = p.y.data();
-  const double* __restrict pz = p.z.data();
 
 #pragma omp parallel for schedule(static) reduction(max : overflow)
   for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t row[kMaxNeighbors + 2 * S::W];
+    std::uint32_t m = 0;
+    const V xi = S::set1(p.x[i]), yi = S::set1(p.y[i]), zi = S::set1(p.z[i]);
     const std::uint32_t c = cell_of_[i];
+    const std::uint32_t self = sorted ? static_cast<std::uint32_t>(i) : place[i];
     const int cz0 = static_cast<int>(c / (nc * nc));
     const int cy0 = static_cast<int>(c / nc) - cz0 * nc;
-    std::uint32_t m = 0;
-    const std::uint32_t last_slot = stride_ - 1;
-    std::uint32_t* out = index_.data() + i * stride_;
+    auto scan = [&](std::uint32_t begin, std::uint32_t end) {
+      for (std::uint32_t jj = begin; jj < end && m <= kMaxNeighbors; jj += S::W) {
+        M live = S::firstLanes(end - jj);
+        if (self >= jj && self < jj + S::W) live = S::withoutLane(live, self - jj);
+        V dx = S::sub(xi, S::loadFirst(xs + jj, live));
+        V dy = S::sub(yi, S::loadFirst(ys + jj, live));
+        V dz = S::sub(zi, S::loadFirst(zs + jj, live));
+        V unused = zero;
+        box.minImageLanes<S>(dx, dy, dz, unused);
+        const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
+        const M listed = S::both(live, S::less(r2, r_list_sq));
+        m += S::compressIndices(row + m, listed, items + jj);
+      }
+    };
     for (int dzc = -1; dzc <= 1; ++dzc) {
       const int cz = wrapIndex(cz0 + dzc, nc);
       for (int dyc = -1; dyc <= 1; ++dyc) {
@@ -107,34 +142,28 @@ bool NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box) {
         double shift = 0.0;
         if (cy_raw >= nc) shift = -box.offset();
         if (cy_raw < 0) shift = box.offset();
-        const double xc = px[i] + shift;
-        int xlo = static_cast<int>(std::floor((xc - r_list) * inv_w));
-        int xhi = static_cast<int>(std::floor((xc + r_list) * inv_w));
-        if (xhi - xlo + 1 > nc) xhi = xlo + nc - 1;
-        for (int cxr = xlo; cxr <= xhi; ++cxr) {
-          const int cx = wrapIndex(cxr, nc);
-          const std::size_t cell = static_cast<std::size_t>((cz * nc + cy) * nc + cx);
-          for (std::uint32_t jj = cell_start_[cell]; jj < cell_start_[cell + 1]; ++jj) {
-            const std::uint32_t j = cell_items_[jj];
-            if (j == i) continue;
-            double dx = px[i] - px[j], dy = py[i] - py[j], dz = pz[i] - pz[j];
-            box.minImage(dx, dy, dz);
-            // Branch-free append (the distance test is unpredictable); an overflow regrows the stride.
-            out[std::min(m, last_slot)] = j;
-            m += static_cast<std::uint32_t>(dx * dx + dy * dy + dz * dz < r_list_sq);
-          }
-        }
+        const double xc = p.x[i] + shift;
+        const int xlo = static_cast<int>(std::floor((xc - r_list) * inv_w));
+        const int xhi = static_cast<int>(std::floor((xc + r_list) * inv_w));
+        const int first = wrapIndex(xlo, nc);
+        const int len = std::min(xhi - xlo + 1, nc);
+        const std::size_t row_base = static_cast<std::size_t>(cz * nc + cy) * nc;
+        // Cells first .. first + len − 1 (periodic in x): one contiguous range, or two if it wraps.
+        const int end1 = std::min(first + len, nc);
+        scan(cell_start_[row_base + first], cell_start_[row_base + end1]);
+        if (first + len > nc) scan(cell_start_[row_base], cell_start_[row_base + (first + len - nc)]);
       }
     }
     count_[i] = std::min(m, stride_);
+    std::copy_n(row, count_[i], index_.data() + i * stride_);
     overflow = std::max(overflow, m);
   }
-  if (overflow >= stride_) {  // a full slot row counts as overflow: its last slot was scratch
+  if (overflow >= stride_) {  // a full slot row counts as overflow (keeps the old regrowth rule)
     if (overflow > kMaxNeighbors) {
       throw NumericalError(fmt::format(
-          "neighbour-list overflow: a particle has {} neighbours within {:.3g} (limit {}); the packing has "
+          "neighbour-list overflow: a particle has more than {} neighbours within {:.3g}; the packing has "
           "collapsed, most likely because dt is too large or the initial overlaps were not relaxed",
-          overflow, r_list, kMaxNeighbors));
+          kMaxNeighbors, r_list));
     }
     stride_ = ((overflow + 3) / 4) * 4 + 4;
     return false;
@@ -165,7 +194,8 @@ void NeighborList::compact() {
     for (std::uint32_t k = 0; k < group_depth_[g]; ++k)
       for (unsigned l = 0; l < kLanes; ++l) {
         const std::size_t i = std::min(g * kLanes + l, n - 1);
-        out[k * kLanes + l] = k < lane_count_[g * kLanes + l] ? index_[i * stride_ + k] : static_cast<std::uint32_t>(i);
+        out[k * kLanes + l] =
+            kRecordStride * (k < lane_count_[g * kLanes + l] ? index_[i * stride_ + k] : static_cast<std::uint32_t>(i));
       }
   }
 }

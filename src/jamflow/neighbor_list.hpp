@@ -49,8 +49,10 @@ class NeighborList {
   static constexpr unsigned kLanes = simd::kKernelLanes;
   std::size_t groups() const { return group_depth_.size(); }
   std::uint32_t groupDepth(std::size_t g) const { return group_depth_[g]; }
-  // depth × kLanes indices, column-major: element k * kLanes + l is lane l's k-th neighbour.
-  const std::uint32_t* groupIndices(std::size_t g) const { return group_index_.data() + group_offset_[g]; }
+  // depth × kLanes entries, column-major: element k * kLanes + l is lane l's k-th neighbour j, stored as
+  // kRecordStride × j (its record's offset in doubles in the kernel's packed array).
+  static constexpr std::uint32_t kRecordStride = sizeof(KernelParticle) / sizeof(double);
+  const std::uint32_t* groupOffsets(std::size_t g) const { return group_index_.data() + group_offset_[g]; }
   // kLanes counts (0 for lanes past the last particle).
   const std::uint32_t* laneCounts(std::size_t g) const { return lane_count_.data() + g * kLanes; }
   std::size_t builds() const { return builds_; }
@@ -80,7 +82,7 @@ class NeighborList {
 
  private:
   void binParticles(const Particles& p, const LeesEdwardsBox& box);
-  bool fillList(const Particles& p, const LeesEdwardsBox& box);
+  bool fillList(const Particles& p, const LeesEdwardsBox& box, bool sorted);
   void compact();  // ELL (count_, index_) → sliced ELL (group_*, lane_count_)
 
   double range_ = 1.0;
@@ -94,6 +96,7 @@ class NeighborList {
   std::vector<std::uint32_t> cell_start_;  // CSR over cells (size ncell^3 + 1)
   std::vector<std::uint32_t> cell_items_;  // particle indices by cell
   std::vector<std::uint32_t> order_;
+  std::vector<double> sorted_x_, sorted_y_, sorted_z_;  // cell-ordered positions (unsorted builds only)
   std::vector<double> scratch_real_;
   std::vector<std::int64_t> scratch_id_;
   std::vector<std::uint32_t> count_;

@@ -5,6 +5,7 @@
 //   displacement since the last neighbour-list build (same integrand, reset at each build).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -34,10 +35,11 @@ struct Particles {
   }
 
   // Every per-particle array of doubles, for generic permutation and serialisation.
-  std::vector<std::vector<double>*> realArrays() {
+  // (std::array: no allocation, as these are used at every neighbour-list rebuild.)
+  std::array<std::vector<double>*, 16> realArrays() {
     return {&x, &y, &z, &vx, &vy, &vz, &fx, &fy, &fz, &radius, &dx_na, &dy_na, &dz_na, &dx_nl, &dy_nl, &dz_nl};
   }
-  std::vector<std::vector<std::int32_t>*> intArrays() { return {&ix, &iy, &iz}; }
+  std::array<std::vector<std::int32_t>*, 3> intArrays() { return {&ix, &iy, &iz}; }
 
   // Reorder storage so that new slot k holds old particle order[k]. `scratch_*` avoid allocation.
   void permute(const std::vector<std::uint32_t>& order, std::vector<double>& scratch_real,

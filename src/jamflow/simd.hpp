@@ -1,7 +1,9 @@
 // Lane types for the force kernel: one kernel is written against these (simd::Lanes), and the build picks
 // the widest set the host has: AVX-512 (8 doubles), AVX2 + FMA (4 doubles) or plain scalar (1).
-// Each type gives arithmetic on W doubles, a lane mask M, and the one data-movement primitive the kernel
-// needs: gather W 64-byte particle records (x, y, z, R, vx, vy, vz, pad) and transpose them into lanes.
+// Each type gives arithmetic on W doubles, a lane mask M, and the data movement the kernel, the drift and
+// the list build need: gather W 64-byte particle records (x, y, z, R, vx, vy, vz, pad) and transpose them
+// into lanes (records are addressed by their offset in doubles, 8 × index, so that the address is one
+// scaled-index operand), scatter lanes back into records, masked loads and index compression.
 // All operations are IEEE double. rsqrt (1/√a) is a hardware estimate refined by Newton steps
 // y ← y (3/2 − a y²/2) to within a few ulp (scalar: 1/√a correctly rounded), so the three types agree per
 // pair to ~1e-15 relative; within one build the results are deterministic.
@@ -56,10 +58,18 @@ struct Scalar {
   static M lanesBelowCount(std::uint32_t k, const std::uint32_t* counts) { return k < counts[0]; }
   static V loadu(const double* p) { return *p; }
   static void storeu(double* p, V a) { *p = a; }
+  static M firstLanes(std::size_t m) { return m > 0; }
+  static M withoutLane(M m, unsigned l) { return l == 0 ? false : m; }
+  static V loadFirst(const double* p, M m) { return m ? *p : 0.0; }  // reads only the lanes in m
+  // Writes idx[l] for the lanes l in m, in order, to out (room for W needed); returns how many.
+  static unsigned compressIndices(std::uint32_t* out, M m, const std::uint32_t* idx) {
+    *out = idx[0];
+    return m ? 1u : 0u;
+  }
   static double sum(V a) { return a; }
   static double maxLane(V a) { return a; }
-  static Records gather(const KernelParticle* P, const std::uint32_t* idx) {
-    const KernelParticle& q = P[idx[0]];
+  static Records gather(const KernelParticle* P, const std::uint32_t* off) {
+    const KernelParticle& q = *reinterpret_cast<const KernelParticle*>(&P->x + off[0]);
     return {q.x, q.y, q.z, q.radius, q.vx, q.vy, q.vz};
   }
   // Write W consecutive records out[0..W) from lane vectors (pad = 0).
@@ -106,6 +116,18 @@ struct Avx2 {
   }
   static V loadu(const double* p) { return _mm256_loadu_pd(p); }
   static void storeu(double* p, V a) { _mm256_storeu_pd(p, a); }
+  static M firstLanes(std::size_t m) {
+    return _mm256_cmp_pd(_mm256_set_pd(3.0, 2.0, 1.0, 0.0), _mm256_set1_pd(static_cast<double>(m)), _CMP_LT_OQ);
+  }
+  static M withoutLane(M m, unsigned l) {
+    return _mm256_and_pd(m, _mm256_cmp_pd(_mm256_set_pd(3.0, 2.0, 1.0, 0.0), _mm256_set1_pd(l), _CMP_NEQ_OQ));
+  }
+  static V loadFirst(const double* p, M m) { return _mm256_maskload_pd(p, _mm256_castpd_si256(m)); }
+  static unsigned compressIndices(std::uint32_t* out, M m, const std::uint32_t* idx) {
+    unsigned bits = static_cast<unsigned>(_mm256_movemask_pd(m)), c = 0;
+    for (; bits != 0; bits &= bits - 1) out[c++] = idx[__builtin_ctz(bits)];
+    return c;
+  }
   static double sum(V a) {
     alignas(32) double t[4];
     _mm256_store_pd(t, a);
@@ -128,17 +150,16 @@ struct Avx2 {
     y = _mm256_permute2f128_pd(ab_lo, cd_lo, 0x31);
     z = _mm256_permute2f128_pd(ab_hi, cd_hi, 0x31);
   }
-  static Records gather(const KernelParticle* P, const std::uint32_t* idx) {
-    const KernelParticle* q0 = P + idx[0];
-    const KernelParticle* q1 = P + idx[1];
-    const KernelParticle* q2 = P + idx[2];
-    const KernelParticle* q3 = P + idx[3];
+  static Records gather(const KernelParticle* P, const std::uint32_t* off) {
+    const double* q0 = &P->x + off[0];
+    const double* q1 = &P->x + off[1];
+    const double* q2 = &P->x + off[2];
+    const double* q3 = &P->x + off[3];
     Records r;
     V unused;
-    transpose(_mm256_load_pd(&q0->x), _mm256_load_pd(&q1->x), _mm256_load_pd(&q2->x), _mm256_load_pd(&q3->x), r.x,
-              r.y, r.z, r.radius);
-    transpose(_mm256_load_pd(&q0->vx), _mm256_load_pd(&q1->vx), _mm256_load_pd(&q2->vx), _mm256_load_pd(&q3->vx),
-              r.vx, r.vy, r.vz, unused);
+    transpose(_mm256_load_pd(q0), _mm256_load_pd(q1), _mm256_load_pd(q2), _mm256_load_pd(q3), r.x, r.y, r.z, r.radius);
+    transpose(_mm256_load_pd(q0 + 4), _mm256_load_pd(q1 + 4), _mm256_load_pd(q2 + 4), _mm256_load_pd(q3 + 4), r.vx,
+              r.vy, r.vz, unused);
     return r;
   }
   static void storeRecords(KernelParticle* out, const Records& r) {
@@ -193,6 +214,13 @@ struct Avx512 {
   }
   static V loadu(const double* p) { return _mm512_loadu_pd(p); }
   static void storeu(double* p, V a) { _mm512_storeu_pd(p, a); }
+  static M firstLanes(std::size_t m) { return static_cast<M>(m >= 8 ? 0xFFu : (1u << m) - 1u); }
+  static M withoutLane(M m, unsigned l) { return static_cast<M>(m & ~(1u << l)); }
+  static V loadFirst(const double* p, M m) { return _mm512_maskz_loadu_pd(m, p); }
+  static unsigned compressIndices(std::uint32_t* out, M m, const std::uint32_t* idx) {
+    _mm256_mask_compressstoreu_epi32(out, m, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(idx)));
+    return static_cast<unsigned>(__builtin_popcount(m));
+  }
   static double sum(V a) {
     alignas(64) double t[8];
     _mm512_store_pd(t, a);
@@ -227,9 +255,9 @@ struct Avx512 {
     col[3] = _mm512_shuffle_f64x2(a37, b37, 0x88);
     col[7] = _mm512_shuffle_f64x2(a37, b37, 0xDD);
   }
-  static Records gather(const KernelParticle* P, const std::uint32_t* idx) {
+  static Records gather(const KernelParticle* P, const std::uint32_t* off) {
     V row[8], col[8];
-    for (int l = 0; l < 8; ++l) row[l] = _mm512_load_pd(&P[idx[l]].x);
+    for (int l = 0; l < 8; ++l) row[l] = _mm512_load_pd(&P->x + off[l]);
     transpose(row, col);  // the compiler drops the unused pad column
     return {col[0], col[1], col[2], col[3], col[4], col[5], col[6]};
   }
