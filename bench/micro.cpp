@@ -5,6 +5,8 @@
 //   NeighborBuild       cell list + spatial sort + full list
 //   NeighborBrute       O(N²) all-pairs list (at N ≤ 8000 only)
 //   Step                one full integrator step (drift, maybe rebuild, forces + kick)
+//   AnalysisSample      one on-the-fly correlator sample (C_V and MSD of 2048 tracers), the per-step cost of
+//                       the dynamics analysis (compare with Step)
 // items_per_second counts particles; with --benchmark_format=console the CPU column is per call.
 // Under load from other processes compare the CPU column with OMP_NUM_THREADS=1.
 #include <benchmark/benchmark.h>
@@ -13,6 +15,7 @@
 #include <cstdlib>
 #include <memory>
 
+#include "jamflow/analysis/on_the_fly.hpp"
 #include "jamflow/config.hpp"
 #include "jamflow/forces.hpp"
 #include "jamflow/system.hpp"
@@ -137,11 +140,22 @@ void Step(benchmark::State& st) {
   perParticle(st, sys.particles().size());
 }
 
+void AnalysisSample(benchmark::State& st) {
+  System& sys = preparedSystem();
+  Config cfg;
+  cfg.n = benchN();
+  cfg.rate = 1e-3;
+  OnTheFlyAnalysis analysis(cfg, sys);
+  for (auto _ : st) analysis.sample(sys, true);
+  perParticle(st, sys.particles().size());
+}
+
 BENCHMARK(Forces_packed)->Unit(benchmark::kMillisecond);
 BENCHMARK(Forces_naive)->Unit(benchmark::kMillisecond);
 BENCHMARK(NeighborBuild)->Unit(benchmark::kMillisecond);
 BENCHMARK(NeighborBrute)->Unit(benchmark::kMillisecond);
 BENCHMARK(Step)->Unit(benchmark::kMillisecond);
+BENCHMARK(AnalysisSample)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -62,6 +63,7 @@ const std::vector<KeySpec>& keySpecs() {
       {"output.checkpoint_every", Kind::Real,
        [](Config& c, const toml::node& n) { c.checkpoint_every = realOf(n); }},
       {"output.snapshot_every", Kind::Real, [](Config& c, const toml::node& n) { c.snapshot_every = realOf(n); }},
+      {"output.correlation_dt", Kind::Real, [](Config& c, const toml::node& n) { c.correlation_dt = realOf(n); }},
   };
   return specs;
 }
@@ -172,6 +174,8 @@ void Config::validate() const {
   if (!(thermo_every > 0.0)) fail(fmt::format("output.thermo_every = {} must be > 0", thermo_every));
   if (!(checkpoint_every >= 0.0)) fail(fmt::format("output.checkpoint_every = {} must be >= 0", checkpoint_every));
   if (!(snapshot_every >= 0.0)) fail(fmt::format("output.snapshot_every = {} must be >= 0", snapshot_every));
+  if (!(correlation_dt > 0.0) || !std::isfinite(correlation_dt) || correlation_dt > 1e6)
+    fail(fmt::format("output.correlation_dt = {} must lie in (0, 1e6] (time units)", correlation_dt));
   if (rate > 0.0 && thermo_every / rate < dt)
     fail(fmt::format("output.thermo_every = {} strain is shorter than one time step (dt * rate = {:.3g})",
                      thermo_every, dt * rate));
@@ -191,9 +195,14 @@ std::string Config::toToml() const {
       "[contact]\nk = {:.17g}\nzeta = {:.17g}\nclip_attractive = {}\n\n"
       "[shear]\nrate = {:.17g}\ndriving = \"{}\"\n\n"
       "[run]\ndt = {:.17g}\nwarmup_strain = {:.17g}\nstrain = {:.17g}\nskin = {:.17g}\n\n"
-      "[output]\nthermo_every = {:.17g}\ncheckpoint_every = {:.17g}\nsnapshot_every = {:.17g}\n",
+      "[output]\nthermo_every = {:.17g}\ncheckpoint_every = {:.17g}\nsnapshot_every = {:.17g}\n"
+      "correlation_dt = {:.17g}\n",
       n, phi, seed, dispersity, k, zeta, clip_attractive, rate, driving, dt, warmup_strain, strain, skin, thermo_every,
-      checkpoint_every, snapshot_every);
+      checkpoint_every, snapshot_every, correlation_dt);
+}
+
+std::int64_t Config::correlationEverySteps() const {
+  return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::llround(correlation_dt / dt)));
 }
 
 std::string Config::firstPhysicsDifference(const Config& o) const {
@@ -210,6 +219,7 @@ std::string Config::firstPhysicsDifference(const Config& o) const {
   if (warmup_strain != o.warmup_strain) return "run.warmup_strain";
   if (skin != o.skin) return "run.skin";
   if (thermo_every != o.thermo_every) return "output.thermo_every";
+  if (correlationEverySteps() != o.correlationEverySteps()) return "output.correlation_dt";
   return "";
 }
 

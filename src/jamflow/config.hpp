@@ -5,6 +5,8 @@
 //   shear.rate, shear.driving ("boundary" | "sllod")
 //   run.dt, run.warmup_strain, run.strain, run.skin
 //   output.thermo_every, output.checkpoint_every, output.snapshot_every   (strain units; 0 = never)
+//   output.correlation_dt   time between samples of the C_V / MSD correlators (time units, rounded to whole
+//                           steps, at least one step; default 0.1, far below the contact time π√(μ/k) ≈ 2.2)
 // Box length from the volume fraction: L = (Σ_i π d_i³ / 6 / φ)^(1/3).
 // Time-step bound: dt ≤ 0.5 / max(√(k/μ), ζ/μ), μ = M/2 the reduced mass of a contact
 // (0.125 for k = 1, ζ = 2, M = 1; runs above it lose stability or energy balance).
@@ -39,6 +41,9 @@ struct Config {
   double thermo_every = 0.01;
   double checkpoint_every = 0.5;
   double snapshot_every = 0.5;
+  double correlation_dt = 0.1;
+  // Steps between correlator samples: round(correlation_dt / dt), at least 1.
+  std::int64_t correlationEverySteps() const;
 
   double mass = 1.0;  // not configurable: the unit of mass
 

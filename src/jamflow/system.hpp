@@ -49,6 +49,9 @@ class System {
   LeesEdwardsBox& box() { return box_; }
   const LeesEdwardsBox& box() const { return box_; }
   NeighborList& neighborList() { return list_; }
+  const NeighborList& neighborList() const { return list_; }
+  // Changes whenever the storage order may have changed (a spatial sort happens only at list builds).
+  std::uint64_t storageOrderVersion() const { return list_.builds(); }
   const HookeDashpot& law() const { return law_; }
   double dt() const { return dt_; }
   std::int64_t stepCount() const { return step_; }

@@ -66,16 +66,22 @@ std::vector<std::vector<double>> readCsv(const fs::path& p, std::string* header 
 
 }  // namespace
 
-TEST(OnTheFly, MsdFollowsParticlesByIdAcrossSorts) {
-  const Config cfg = smallConfig();
+namespace {
+
+// The MSD correlator's level 0 (every origin, exact) against a brute-force MSD over the sampled steps,
+// sampling every `every` steps (output.correlation_dt = every · dt).
+void checkMsdAgainstBruteForce(int every) {
+  Config cfg = smallConfig();
+  cfg.correlation_dt = cfg.dt * every;
   System sys = makeSystem(cfg);
   OnTheFlyAnalysis a(cfg, sys);  // N = 400 ≤ 2048: every particle is a tracer
   const std::size_t n = sys.particles().size();
-  std::vector<std::vector<double>> hist;  // [step][3 id + c]
+  std::vector<std::vector<double>> hist;  // [sample][3 id + c]
   const std::size_t builds0 = sys.neighborList().builds();
-  for (int s = 0; s < 300; ++s) {
+  for (int s = 0; s < 300 * every; ++s) {
     sys.step(false);
     a.sample(sys, true);
+    if (sys.stepCount() % every != 0) continue;
     const Particles& p = sys.particles();
     std::vector<double> row(3 * n);
     for (std::size_t k = 0; k < n; ++k) {
@@ -86,6 +92,7 @@ TEST(OnTheFly, MsdFollowsParticlesByIdAcrossSorts) {
     }
     hist.push_back(row);
   }
+  ASSERT_EQ(hist.size(), 300u);
   ASSERT_GT(sys.neighborList().builds(), builds0 + 1) << "the test needs spatial sorts during the run";
   const fs::path dir = tempDir("msd");
   a.writeResults(dir.string());
@@ -94,7 +101,9 @@ TEST(OnTheFly, MsdFollowsParticlesByIdAcrossSorts) {
   EXPECT_EQ(header, "t,msd,msd_x,msd_y,msd_z");
   int checked = 0;
   for (const auto& row : rows) {
-    const auto lag = static_cast<std::size_t>(std::llround(row[0] / cfg.dt));
+    const double lag_real = row[0] / (cfg.dt * every);
+    const auto lag = static_cast<std::size_t>(std::llround(lag_real));
+    EXPECT_NEAR(lag_real, static_cast<double>(lag), 1e-9) << "lags are whole sample spacings";
     if (lag == 0 || lag >= 8) continue;  // level 0 of the MSD correlator: every origin, exact
     double m[3] = {0, 0, 0};
     for (std::size_t t = lag; t < hist.size(); ++t)
@@ -110,6 +119,12 @@ TEST(OnTheFly, MsdFollowsParticlesByIdAcrossSorts) {
   EXPECT_EQ(checked, 7);
   fs::remove_all(dir);
 }
+
+}  // namespace
+
+TEST(OnTheFly, MsdFollowsParticlesByIdAcrossSorts) { checkMsdAgainstBruteForce(1); }
+
+TEST(OnTheFly, MsdSampledEveryFewStepsMatchesBruteForce) { checkMsdAgainstBruteForce(3); }
 
 TEST(OnTheFly, StateRoundTripIsExact) {
   const Config cfg = smallConfig();

@@ -72,7 +72,9 @@ TEST(Config, Defaults) {
   // Empty text parses to the defaults.
   const Config e = parseConfig("", "empty");
   EXPECT_EQ(e.toToml(), c.toToml());
-  EXPECT_EQ(configKeys().size(), 16u);
+  EXPECT_EQ(configKeys().size(), 17u);
+  EXPECT_EQ(c.correlation_dt, 0.1);
+  EXPECT_EQ(c.correlationEverySteps(), 5);
 }
 
 const char* kFullToml = R"(# every key, none at its default
@@ -101,6 +103,7 @@ skin = 0.4
 thermo_every = 0.02
 checkpoint_every = 0.25
 snapshot_every = 0.0
+correlation_dt = 0.05
 )";
 
 void expectFull(const Config& c) {
@@ -120,6 +123,8 @@ void expectFull(const Config& c) {
   EXPECT_EQ(c.thermo_every, 0.02);
   EXPECT_EQ(c.checkpoint_every, 0.25);
   EXPECT_EQ(c.snapshot_every, 0.0);
+  EXPECT_EQ(c.correlation_dt, 0.05);
+  EXPECT_EQ(c.correlationEverySteps(), 5);
 }
 
 TEST(Config, FullTomlFileAndRoundTrip) {
@@ -246,6 +251,8 @@ TEST(Config, ValidateRanges) {
       {[](Config& c) { c.thermo_every = 1e-5; }, "shorter than one time step"},
       {[](Config& c) { c.checkpoint_every = -1; }, "output.checkpoint_every"},
       {[](Config& c) { c.snapshot_every = -1; }, "output.snapshot_every"},
+      {[](Config& c) { c.correlation_dt = 0.0; }, "output.correlation_dt"},
+      {[](Config& c) { c.correlation_dt = 1e7; }, "output.correlation_dt"},
   };
   for (const auto& b : bad) {
     Config c;

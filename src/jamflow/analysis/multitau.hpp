@@ -103,11 +103,11 @@ class MultiTau {
     }
   }
 
-  // Σ_i f(a_i, b_i) with kW independent partial sums (a single accumulator would make the loop latency-bound
-  // on the add chain), accumulated in T (float: 8 lanes per AVX register, each partial sum holds ≤ n/32 terms,
-  // relative rounding ~1e-6) and summed in double; fixed order, so the result does not depend on threads.
+  // Σ_i f(a_i, b_i) with kW independent partial sums (four 512-bit registers' worth: a single accumulator
+  // would make the loop latency-bound on the add chain), accumulated in T (float: each partial sum holds
+  // ≤ n/64 terms, relative rounding ~1e-6) and summed in double; fixed order, independent of threads.
   double groupSum(const T* a, const T* b) const {
-    constexpr std::size_t kW = 32;
+    constexpr std::size_t kW = 4 * 64 / sizeof(T);
     const std::size_t n = per_group_;
     T acc[kW] = {};
     const std::size_t whole = n - n % kW;

@@ -3,7 +3,8 @@
 //   tracers   K = min(N, 2048) particles with ids ⌊k N / K⌋ (k = 0 … K−1), tracked by id across spatial sorts
 //   C_V       MultiTau<float>, p = 16, averaging; channels v_x, v_y, v_z of the K tracers
 //   MSD       MultiTau<double>, p = 8, decimation; channels δx, δy, δz (dx_na …) of the K tracers
-//   lags      dt … at least max(10/γ̇, measured run length); levels fixed at construction
+//   sampling  every round(output.correlation_dt / dt) steps (default 0.1 time units); lags are multiples of it
+//   lags      one sample spacing … at least max(10/γ̇, measured run length); levels fixed at construction
 //   errors    the measured steps are cut into 8 blocks (of the planned length); each block keeps its own
 //             correlator sums (a pair counts in the block of its later time); jackknife over blocks
 // JAMFLOW_ANALYSIS=off in the environment switches the module off (for measuring its overhead).
@@ -20,6 +21,7 @@
 #include <filesystem>
 #include <limits>
 
+#include <omp.h>
 #include <time.h>
 
 #include "jamflow/analysis/dynamics.hpp"
@@ -93,7 +95,8 @@ struct OnTheFlyAnalysis::Impl {
   bool enabled = true;
   std::size_t n = 0, K = 0;
   double dt = 0;
-  std::int64_t planned_steps = 0;
+  std::int64_t planned_steps = 0;  // planned measured samples
+  std::int64_t every = 1;          // steps per sample
   // Tracers: tracer k has id tracer_id[k]; gather plan (slot, tracer) sorted by storage slot.
   std::vector<std::int64_t> tracer_id;
   std::vector<std::int32_t> tracer_of_id;
@@ -127,9 +130,11 @@ struct OnTheFlyAnalysis::Impl {
     }
   }
 
-  // Fill vbuf/rbuf; false if the storage order changed since the last remap (every tracer's id is checked).
-  // The tracers are visited in storage order, each touching one cache line in each of 8 arrays: prefetched
-  // kAhead tracers ahead, since these scattered reads are about half of the module's cost at N = 80000.
+  // Fill vbuf (velocities) or rbuf (displacements); false if the storage order changed since the last remap
+  // (every tracer's id is checked; both halves read the same slots, so they agree). The tracers are visited
+  // in storage order, each touching one cache line per array: prefetched kAhead tracers ahead, since these
+  // scattered reads are about half of the module's cost at N = 80000.
+  template <bool Velocities, bool CheckIds>
   bool gather(const System& sys) {
     const Particles& p = sys.particles();
     const LeesEdwardsBox& box = sys.box();
@@ -143,24 +148,34 @@ struct OnTheFlyAnalysis::Impl {
     const std::int64_t* want = tracer_id.data();
     float* v = vbuf.data();
     double* r = rbuf.data();
-    constexpr std::size_t kAhead = 16;
+    constexpr std::size_t kAhead = 48;
     for (std::size_t q = 0; q < k; ++q) {
       if (q + kAhead < k) {
         const std::uint32_t f = slot[q + kAhead];
-        __builtin_prefetch(id + f);
-        for (const double* a : {vx, y, vy, vz, dx, dy, dz}) __builtin_prefetch(a + f);
+        if constexpr (CheckIds) __builtin_prefetch(id + f);
+        if constexpr (Velocities) {
+          for (const double* a : {vx, y, vy, vz}) __builtin_prefetch(a + f);
+        } else {
+          for (const double* a : {dx, dy, dz}) __builtin_prefetch(a + f);
+        }
       }
       const std::uint32_t s = slot[q], t = tracer[q];
-      if (id[s] != want[t]) return false;
-      v[t] = static_cast<float>(vx[s] - box.streamingVelocityX(y[s]));
-      v[K + t] = static_cast<float>(vy[s]);
-      v[2 * K + t] = static_cast<float>(vz[s]);
-      r[t] = dx[s];
-      r[K + t] = dy[s];
-      r[2 * K + t] = dz[s];
+      if (CheckIds && id[s] != want[t]) return false;
+      if constexpr (Velocities) {
+        v[t] = static_cast<float>(vx[s] - box.streamingVelocityX(y[s]));
+        v[K + t] = static_cast<float>(vy[s]);
+        v[2 * K + t] = static_cast<float>(vz[s]);
+      } else {
+        r[t] = dx[s];
+        r[K + t] = dy[s];
+        r[2 * K + t] = dz[s];
+      }
     }
     return true;
   }
+  bool gatherBoth(const System& sys) { return gather<true, true>(sys) && gather<false, true>(sys); }
+  // Storage-order version at the last verified gather: while unchanged, the ids need no check.
+  std::uint64_t order_version = UINT64_MAX;
 
   void ensureBlock(std::size_t b) {
     while (blocks() <= b) {
@@ -210,10 +225,14 @@ OnTheFlyAnalysis::OnTheFlyAnalysis(const Config& cfg, const System& sys) : impl_
   }
   const Particles& p = sys.particles();
   a.n = p.size();
-  a.dt = cfg.dt;
+  // One correlator sample every `every` steps: all counts below are in samples, a.dt is the sample spacing.
+  a.every = cfg.correlationEverySteps();
+  a.dt = cfg.dt * static_cast<double>(a.every);
   a.K = std::min(a.n, kMaxTracers);
-  a.planned_steps = cfg.rate > 0 ? static_cast<std::int64_t>(std::llround(cfg.strain / (cfg.rate * cfg.dt))) : 0;
-  const std::int64_t ten_over_rate = cfg.rate > 0 ? static_cast<std::int64_t>(std::ceil(10.0 / (cfg.rate * cfg.dt))) : 1000000;
+  a.planned_steps =
+      cfg.rate > 0 ? static_cast<std::int64_t>(std::llround(cfg.strain / (cfg.rate * cfg.dt))) / a.every : 0;
+  const std::int64_t ten_over_rate =
+      cfg.rate > 0 ? static_cast<std::int64_t>(std::ceil(10.0 / (cfg.rate * a.dt))) : 1000000;
   const std::int64_t cover = std::max<std::int64_t>({ten_over_rate, a.planned_steps, 16});
   a.block_len = std::max<std::int64_t>(1, (a.planned_steps + kBlocks - 1) / kBlocks);
   a.tracer_id.resize(a.K);
@@ -235,22 +254,49 @@ OnTheFlyAnalysis::~OnTheFlyAnalysis() { delete impl_; }
 void OnTheFlyAnalysis::sample(const System& sys, bool measuring) {
   Impl& a = *impl_;
   if (!a.enabled || !measuring || a.K == 0) return;
+  a.sample_calls += 1;  // per measured step, so that the module's cost is reported per step
+  if (sys.stepCount() % a.every != 0) return;
   const auto t0 = std::chrono::steady_clock::now();
   const double c0 = threadCpuSeconds();
-  if (!a.gather(sys)) {
-    a.remap(sys.particles());
-    if (!a.gather(sys)) throw NumericalError("analysis: tracer particles missing from the state");
-  }
   const auto block = static_cast<std::size_t>(a.measured / a.block_len);
   a.ensureBlock(block);
-  // Serial on purpose: a parallel region per step (two correlators on two threads) measured 20× slower than
-  // the serial ~0.1 ms on a loaded 2-core machine, where the second thread is often not scheduled.
-  a.vcorr.add(a.vbuf.data(), a.vsum.data() + block * a.vslots() * 3, a.vcnt.data() + block * a.vslots());
-  a.rcorr.add(a.rbuf.data(), a.rsum.data() + block * a.rslots() * 3, a.rcnt.data() + block * a.rslots());
+  auto addVelocities = [&] {
+    a.vcorr.add(a.vbuf.data(), a.vsum.data() + block * a.vslots() * 3, a.vcnt.data() + block * a.vslots());
+  };
+  auto addDisplacements = [&] {
+    a.rcorr.add(a.rbuf.data(), a.rsum.data() + block * a.rslots() * 3, a.rcnt.data() + block * a.rslots());
+  };
+  // The two correlators are independent: with two or more threads each runs on its own thread (gather and
+  // add), so the module's serial ~0.1 ms per step is halved; each correlator's arithmetic is the same as on
+  // one thread, so results do not depend on the thread count.
+  // Ids are checked only when the storage order may have changed since the last verified gather.
+  const std::uint64_t version = sys.storageOrderVersion();
+  const bool check = version != a.order_version;
+  bool ok_v = true, ok_r = true;
+#pragma omp parallel sections num_threads(2) if (omp_get_max_threads() > 1)
+  {
+#pragma omp section
+    {
+      ok_v = check ? a.gather<true, true>(sys) : a.gather<true, false>(sys);
+      if (ok_v) addVelocities();
+    }
+#pragma omp section
+    {
+      ok_r = check ? a.gather<false, true>(sys) : a.gather<false, false>(sys);
+      if (ok_r) addDisplacements();
+    }
+  }
+  if (ok_v != ok_r) throw NumericalError("analysis: tracer gather inconsistent");  // same slots: cannot happen
+  if (!ok_v) {  // the storage order changed (a spatial sort): find the tracers again, then add both
+    a.remap(sys.particles());
+    if (!a.gatherBoth(sys)) throw NumericalError("analysis: tracer particles missing from the state");
+    addVelocities();
+    addDisplacements();
+  }
+  a.order_version = version;
   ++a.measured;
   a.sample_cpu_seconds += threadCpuSeconds() - c0;
   a.sample_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  a.sample_calls += 1;
 }
 
 void OnTheFlyAnalysis::snapshot(const System& sys, bool measuring) {
@@ -305,6 +351,7 @@ std::vector<double> OnTheFlyAnalysis::saveState() const {
 void OnTheFlyAnalysis::loadState(const std::vector<double>& state) {
   Impl& a = *impl_;
   if (!a.enabled || state.empty()) return;  // empty: a checkpoint written without this module
+  a.order_version = UINT64_MAX;             // verify the tracer slots at the next sample
   StateReader r(state);
   if (r.u64() != kStateMagic) StateReader::fail("unknown format version");
   if (r.u64() != a.n || r.u64() != a.K) StateReader::fail("particle or tracer count differs from the run");
