@@ -78,7 +78,7 @@ void Forces_naive(benchmark::State& st) {
     for (std::size_t i = 0; i < p.size(); ++i) {
       double ax = 0, ay = 0, az = 0;
       for (std::uint32_t k = 0; k < list.count(i); ++k) {
-        const std::uint32_t j = list.neighbors(i)[k];
+        const std::uint32_t j = list.neighbor(i, k);
         double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
         double dvx = p.vx[i] - p.vx[j];
         box.minImage(dx, dy, dz, dvx);

@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -73,6 +74,11 @@ class Reader {
     if (n > (size - pos) / sizeof(T)) fail("an array is longer than the payload (corrupt length)");
     v.resize(n);
     if (n > 0) get(v.data(), n * sizeof(T));
+  }
+  template <class T>
+  void array(T* dst, std::size_t count) {
+    need(count * sizeof(T));
+    if (count > 0) get(dst, count * sizeof(T));
   }
   std::string str() {
     const auto n = pod<std::uint64_t>();
@@ -183,11 +189,22 @@ void writePayload(Writer& w, System& sys, const RunState& run) {
   for (auto* a : p.intArrays()) w.vec(*a);
   w.vec(p.id);
   const NeighborList& nl = sys.neighborList();
-  w.pod(nl.stride());
+  // The list as fixed-stride rows, streamed in batches (no full copy of it in memory).
+  const std::uint32_t stride = nl.ellStride();
+  const std::size_t n = nl.size();
+  w.pod(stride);
   w.pod(nl.buildStrain());
   w.pod(static_cast<std::uint64_t>(nl.builds()));
-  w.vec(nl.counts());
-  w.vec(nl.indices());
+  w.pod(static_cast<std::uint64_t>(n));
+  w.bytes(reinterpret_cast<const char*>(nl.counts()), n * sizeof(std::uint32_t));
+  w.pod(static_cast<std::uint64_t>(n) * stride);
+  constexpr std::size_t kBatchRows = 1024;
+  std::vector<std::uint32_t> rows(kBatchRows * stride);
+  for (std::size_t i0 = 0; i0 < n; i0 += kBatchRows) {
+    const std::size_t i1 = std::min(n, i0 + kBatchRows);
+    for (std::size_t i = i0; i < i1; ++i) nl.ellRow(i, stride, rows.data() + (i - i0) * stride);
+    w.bytes(reinterpret_cast<const char*>(rows.data()), (i1 - i0) * stride * sizeof(std::uint32_t));
+  }
   w.pod(run.start_strain);
   w.vec(run.samples);
   w.pod(run.layer_sum);
@@ -254,17 +271,23 @@ void readPayload(Reader& r, System& sys, RunState& run) {
   for (auto* a : p.realArrays()) r.vec(*a, n);
   for (auto* a : p.intArrays()) r.vec(*a, n);
   r.vec(p.id, n);
-  NeighborList::State nl;
-  nl.stride = r.pod<std::uint32_t>();
-  nl.build_strain = r.pod<double>();
-  nl.builds = r.pod<std::uint64_t>();
-  r.vec(nl.count, n);
-  r.vec(nl.index, n * nl.stride);
-  for (std::uint32_t j : nl.index)
-    if (j >= n) r.fail("neighbour index out of range");
-  for (std::uint32_t c : nl.count)
-    if (c > nl.stride) r.fail("neighbour count out of range");
-  sys.neighborList().restore(std::move(nl));
+  // The list's fixed-stride rows are streamed into the list's own storage (no full copy in memory).
+  const auto stride = r.pod<std::uint32_t>();
+  const auto build_strain = r.pod<double>();
+  const auto builds = r.pod<std::uint64_t>();
+  std::vector<std::uint32_t> count;
+  r.vec(count, n);
+  for (std::uint32_t c : count)
+    if (c > stride || c > NeighborList::kMaxNeighbors) r.fail("neighbour count out of range");
+  const auto entries = r.pod<std::uint64_t>();
+  if (stride == 0 || entries / stride != n || entries % stride != 0)
+    r.fail("array length does not match the configuration");
+  r.need(entries * sizeof(std::uint32_t));
+  sys.neighborList().restore(build_strain, builds, count, stride, [&](std::uint32_t* dst, std::size_t rows) {
+    r.array(dst, rows * stride);
+    for (std::size_t k = 0; k < rows * stride; ++k)
+      if (dst[k] >= n) r.fail("neighbour index out of range");
+  });
   run.start_strain = r.pod<double>();
   r.vec(run.samples);
   if (run.samples.size() % ThermoSample::kFields != 0) r.fail("thermo sample block has a wrong length");

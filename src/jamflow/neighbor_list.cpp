@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+
+#include <omp.h>
 
 #include "jamflow/errors.hpp"
 
@@ -61,29 +64,58 @@ void NeighborList::build(Particles& p, const LeesEdwardsBox& box) {
   // cell_of_ must follow the permutation too.
   for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c)
     for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_of_[k] = static_cast<std::uint32_t>(c);
-  while (!fillList(p, box, true)) {
-  }
-  compact();
+  fillList(p, box, true);
   build_strain_ = box.strain();
   ++builds_;
 }
 
 void NeighborList::buildWithoutSorting(const Particles& p, const LeesEdwardsBox& box) {
   binParticles(p, box);
-  while (!fillList(p, box, false)) {
-  }
-  compact();
+  fillList(p, box, false);
   build_strain_ = box.strain();
   ++builds_;
 }
 
-bool NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool sorted) {
+void NeighborList::resizeGroups(std::size_t n) {
+  n_ = n;
+  const std::size_t ngroups = (n + kLanes - 1) / kLanes;
+  group_depth_.resize(ngroups);
+  group_slab_.resize(ngroups);
+  group_start_.resize(ngroups);
+  group_columns_.resize(ngroups);
+  lane_count_.assign(ngroups * kLanes, 0);
+}
+
+void NeighborList::writeGroup(std::vector<std::uint32_t>& slab, std::size_t& used, std::size_t g,
+                              const std::uint32_t* rows, std::size_t row_stride) {
+  const std::uint32_t* counts = lane_count_.data() + g * kLanes;
+  std::uint32_t depth = 0;
+  for (unsigned l = 0; l < kLanes; ++l) depth = std::max(depth, counts[l]);
+  const std::size_t need = used + std::size_t{depth} * kLanes;
+  if (need > slab.size()) slab.resize(std::max(need, slab.size() + slab.size() / 4 + 65536));  // rare: kept
+  std::uint32_t* out = slab.data() + used;
+  for (std::uint32_t k = 0; k < depth; ++k)
+    for (unsigned l = 0; l < kLanes; ++l) {
+      const auto i = static_cast<std::uint32_t>(std::min(g * kLanes + l, n_ - 1));
+      out[k * kLanes + l] = kRecordStride * (k < counts[l] ? rows[l * row_stride + k] : i);
+    }
+  group_depth_[g] = depth;
+  group_start_[g] = used;
+  used = need;
+}
+
+void NeighborList::pointGroups() {
+  for (std::size_t g = 0; g < group_depth_.size(); ++g)
+    group_columns_[g] = slabs_[group_slab_[g]].data() + group_start_[g];
+}
+
+void NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool sorted) {
   using S = simd::Lanes;
   using V = S::V;
   using M = S::M;
   const std::size_t n = p.size();
-  count_.resize(n);
-  index_.resize(n * stride_);
+  resizeGroups(n);
+  const std::size_t ngroups = group_depth_.size();
   // Candidates are read in cell order, so every stencil row is one or two contiguous ranges. Sorted storage
   // is already in cell order; otherwise a cell-ordered copy of the positions is made.
   const double* xs = p.x.data();
@@ -108,96 +140,143 @@ bool NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool 
   const double r_list = listRadius();
   const double inv_w = 1.0 / cell_width_;
   const int nc = ncell_;
-  std::uint32_t overflow = 0;
+  std::uint32_t most = 0;
+  const double mean_neighbors =
+      4.0 / 3.0 * M_PI * r_list * r_list * r_list * static_cast<double>(n) / (box.length() * box.length() * box.length());
+  slabs_.resize(static_cast<std::size_t>(std::max(1, omp_get_max_threads())));
+  constexpr std::size_t kRow = kMaxNeighbors + 2 * S::W;  // compressIndices may write W past the cap
 
-#pragma omp parallel for schedule(static) reduction(max : overflow)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t row[kMaxNeighbors + 2 * S::W];
-    std::uint32_t m = 0;
-    const V xi = S::set1(p.x[i]), yi = S::set1(p.y[i]), zi = S::set1(p.z[i]);
-    const std::uint32_t c = cell_of_[i];
-    const std::uint32_t self = sorted ? static_cast<std::uint32_t>(i) : place[i];
-    const int cz0 = static_cast<int>(c / (nc * nc));
-    const int cy0 = static_cast<int>(c / nc) - cz0 * nc;
-    auto scan = [&](std::uint32_t begin, std::uint32_t end) {
-      for (std::uint32_t jj = begin; jj < end && m <= kMaxNeighbors; jj += S::W) {
-        M live = S::firstLanes(end - jj);
-        if (self >= jj && self < jj + S::W) live = S::withoutLane(live, self - jj);
-        V dx = S::sub(xi, S::loadFirst(xs + jj, live));
-        V dy = S::sub(yi, S::loadFirst(ys + jj, live));
-        V dz = S::sub(zi, S::loadFirst(zs + jj, live));
-        V unused = zero;
-        box.minImageLanes<S>(dx, dy, dz, unused);
-        const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
-        const M listed = S::both(live, S::less(r2, r_list_sq));
-        m += S::compressIndices(row + m, listed, items + jj);
+#pragma omp parallel reduction(max : most)
+  {
+    std::vector<std::uint32_t>& slab = slabs_[static_cast<std::size_t>(omp_get_thread_num())];
+    // Address space for this thread's share at twice the mean neighbour count (reserved, not touched, so
+    // it costs no memory), so that growing the slab does not copy it while the old copy is still held.
+    const std::size_t share = (ngroups + static_cast<std::size_t>(omp_get_num_threads()) - 1) /
+                              static_cast<std::size_t>(omp_get_num_threads());
+    slab.reserve(share * kLanes * (2 * static_cast<std::size_t>(mean_neighbors) + 8));
+    std::size_t used = 0;
+    std::uint32_t rows[kLanes * kRow];
+    // This thread's groups go, in order, into its own slab (first touched here; the force kernel's static
+    // partition of the same groups reads them from the same thread).
+#pragma omp for schedule(static)
+    for (std::size_t g = 0; g < ngroups; ++g) {
+      for (unsigned l = 0; l < kLanes; ++l) {
+        const std::size_t i = g * kLanes + l;
+        if (i >= n) break;
+        std::uint32_t* row = rows + l * kRow;
+        std::uint32_t m = 0;
+        const V xi = S::set1(p.x[i]), yi = S::set1(p.y[i]), zi = S::set1(p.z[i]);
+        const std::uint32_t c = cell_of_[i];
+        const std::uint32_t self = sorted ? static_cast<std::uint32_t>(i) : place[i];
+        const int cz0 = static_cast<int>(c / (nc * nc));
+        const int cy0 = static_cast<int>(c / nc) - cz0 * nc;
+        auto scan = [&](std::uint32_t begin, std::uint32_t end) {
+          for (std::uint32_t jj = begin; jj < end && m <= kMaxNeighbors; jj += S::W) {
+            M live = S::firstLanes(end - jj);
+            if (self >= jj && self < jj + S::W) live = S::withoutLane(live, self - jj);
+            V dx = S::sub(xi, S::loadFirst(xs + jj, live));
+            V dy = S::sub(yi, S::loadFirst(ys + jj, live));
+            V dz = S::sub(zi, S::loadFirst(zs + jj, live));
+            V unused = zero;
+            box.minImageLanes<S>(dx, dy, dz, unused);
+            const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
+            const M listed = S::both(live, S::less(r2, r_list_sq));
+            m += S::compressIndices(row + m, listed, items + jj);
+          }
+        };
+        for (int dzc = -1; dzc <= 1; ++dzc) {
+          const int cz = wrapIndex(cz0 + dzc, nc);
+          for (int dyc = -1; dyc <= 1; ++dyc) {
+            const int cy_raw = cy0 + dyc;
+            const int cy = wrapIndex(cy_raw, nc);
+            // A partner one box up in y is imaged at x + Δ, so we look for x_j ≈ x_i − Δ there (and + Δ below).
+            double shift = 0.0;
+            if (cy_raw >= nc) shift = -box.offset();
+            if (cy_raw < 0) shift = box.offset();
+            const double xc = p.x[i] + shift;
+            const int xlo = static_cast<int>(std::floor((xc - r_list) * inv_w));
+            const int xhi = static_cast<int>(std::floor((xc + r_list) * inv_w));
+            const int first = wrapIndex(xlo, nc);
+            const int len = std::min(xhi - xlo + 1, nc);
+            const std::size_t row_base = static_cast<std::size_t>(cz * nc + cy) * nc;
+            // Cells first .. first + len − 1 (periodic in x): one contiguous range, or two if it wraps.
+            const int end1 = std::min(first + len, nc);
+            scan(cell_start_[row_base + first], cell_start_[row_base + end1]);
+            if (first + len > nc) scan(cell_start_[row_base], cell_start_[row_base + (first + len - nc)]);
+          }
+        }
+        lane_count_[i] = std::min(m, kMaxNeighbors);
+        most = std::max(most, m);
       }
-    };
-    for (int dzc = -1; dzc <= 1; ++dzc) {
-      const int cz = wrapIndex(cz0 + dzc, nc);
-      for (int dyc = -1; dyc <= 1; ++dyc) {
-        const int cy_raw = cy0 + dyc;
-        const int cy = wrapIndex(cy_raw, nc);
-        // A partner one box up in y is imaged at x + Δ, so we look for x_j ≈ x_i − Δ there (and + Δ below).
-        double shift = 0.0;
-        if (cy_raw >= nc) shift = -box.offset();
-        if (cy_raw < 0) shift = box.offset();
-        const double xc = p.x[i] + shift;
-        const int xlo = static_cast<int>(std::floor((xc - r_list) * inv_w));
-        const int xhi = static_cast<int>(std::floor((xc + r_list) * inv_w));
-        const int first = wrapIndex(xlo, nc);
-        const int len = std::min(xhi - xlo + 1, nc);
-        const std::size_t row_base = static_cast<std::size_t>(cz * nc + cy) * nc;
-        // Cells first .. first + len − 1 (periodic in x): one contiguous range, or two if it wraps.
-        const int end1 = std::min(first + len, nc);
-        scan(cell_start_[row_base + first], cell_start_[row_base + end1]);
-        if (first + len > nc) scan(cell_start_[row_base], cell_start_[row_base + (first + len - nc)]);
-      }
+      writeGroup(slab, used, g, rows, kRow);
+      group_slab_[g] = static_cast<std::uint16_t>(omp_get_thread_num());
     }
-    count_[i] = std::min(m, stride_);
-    std::copy_n(row, count_[i], index_.data() + i * stride_);
-    overflow = std::max(overflow, m);
   }
-  if (overflow >= stride_) {  // a full slot row counts as overflow (keeps the old regrowth rule)
-    if (overflow > kMaxNeighbors) {
-      throw NumericalError(fmt::format(
-          "neighbour-list overflow: a particle has more than {} neighbours within {:.3g}; the packing has "
-          "collapsed, most likely because dt is too large or the initial overlaps were not relaxed",
-          kMaxNeighbors, r_list));
-    }
-    stride_ = ((overflow + 3) / 4) * 4 + 4;
-    return false;
+  if (most > kMaxNeighbors) {
+    throw NumericalError(fmt::format(
+        "neighbour-list overflow: a particle has more than {} neighbours within {:.3g}; the packing has "
+        "collapsed, most likely because dt is too large or the initial overlaps were not relaxed",
+        kMaxNeighbors, r_list));
   }
-  return true;
+  pointGroups();
 }
 
-void NeighborList::compact() {
-  const std::size_t n = count_.size();
-  const std::size_t ngroups = (n + kLanes - 1) / kLanes;
-  group_depth_.assign(ngroups, 0);
-  lane_count_.assign(ngroups * kLanes, 0);
-  group_offset_.resize(ngroups + 1);
-  group_offset_[0] = 0;
-  for (std::size_t g = 0; g < ngroups; ++g) {
+std::uint32_t NeighborList::ellStride() const {
+  std::uint32_t most = 0;
+  for (std::size_t i = 0; i < n_; ++i) most = std::max(most, lane_count_[i]);
+  return ((most + 3) / 4) * 4 + 4;  // the stride rule of earlier versions: room to spare, a multiple of 4
+}
+
+void NeighborList::ellRow(std::size_t i, std::uint32_t stride, std::uint32_t* out) const {
+  const std::uint32_t c = lane_count_[i];
+  for (std::uint32_t k = 0; k < c; ++k) out[k] = neighbor(i, k);
+  std::fill(out + c, out + stride, 0u);
+}
+
+NeighborList::State NeighborList::state() const {
+  State s{ellStride(), build_strain_, builds_, std::vector<std::uint32_t>(lane_count_.begin(),
+                                                                          lane_count_.begin() + static_cast<std::ptrdiff_t>(n_)),
+          {}};
+  s.index.resize(n_ * s.stride);
+  for (std::size_t i = 0; i < n_; ++i) ellRow(i, s.stride, s.index.data() + i * s.stride);
+  return s;
+}
+
+void NeighborList::restore(State&& s) {
+  const std::uint32_t stride = s.stride;
+  const std::uint32_t* rows = s.index.data();
+  restore(s.build_strain, s.builds, s.count, stride, [&](std::uint32_t* dst, std::size_t count) {
+    std::copy_n(rows, count * stride, dst);
+    rows += count * stride;
+  });
+}
+
+void NeighborList::restore(double build_strain, std::uint64_t builds, const std::vector<std::uint32_t>& count,
+                           std::uint32_t stride, const std::function<void(std::uint32_t*, std::size_t)>& read_rows) {
+  build_strain_ = build_strain;
+  builds_ = builds;
+  const std::size_t n = count.size();
+  resizeGroups(n);
+  std::copy(count.begin(), count.end(), lane_count_.begin());
+  // Everything goes into slab 0, sized once; the other threads' slabs are freed (the next build refills them).
+  slabs_.resize(std::max<std::size_t>(1, slabs_.size()));
+  for (std::size_t t = 1; t < slabs_.size(); ++t) std::vector<std::uint32_t>().swap(slabs_[t]);
+  std::size_t total = 0;
+  for (std::size_t g = 0; g < group_depth_.size(); ++g) {
     std::uint32_t depth = 0;
-    for (std::size_t i = g * kLanes; i < std::min(n, (g + 1) * kLanes); ++i) {
-      lane_count_[i] = count_[i];
-      depth = std::max(depth, count_[i]);
-    }
-    group_depth_[g] = depth;
-    group_offset_[g + 1] = group_offset_[g] + std::uint64_t{depth} * kLanes;
+    for (unsigned l = 0; l < kLanes; ++l) depth = std::max(depth, lane_count_[g * kLanes + l]);
+    total += std::size_t{depth} * kLanes;
   }
-  group_index_.resize(group_offset_[ngroups]);
-#pragma omp parallel for schedule(static)
-  for (std::size_t g = 0; g < ngroups; ++g) {
-    std::uint32_t* out = group_index_.data() + group_offset_[g];
-    for (std::uint32_t k = 0; k < group_depth_[g]; ++k)
-      for (unsigned l = 0; l < kLanes; ++l) {
-        const std::size_t i = std::min(g * kLanes + l, n - 1);
-        out[k * kLanes + l] =
-            kRecordStride * (k < lane_count_[g * kLanes + l] ? index_[i * stride_ + k] : static_cast<std::uint32_t>(i));
-      }
+  slabs_[0].resize(total);
+  std::vector<std::uint32_t> rows(std::size_t{kLanes} * stride);
+  std::size_t used = 0;
+  for (std::size_t g = 0; g < group_depth_.size(); ++g) {
+    const std::size_t first = g * kLanes, in_group = std::min<std::size_t>(kLanes, n - first);
+    read_rows(rows.data(), in_group);
+    writeGroup(slabs_[0], used, g, rows.data(), stride);
+    group_slab_[g] = 0;
   }
+  pointGroups();
 }
 
 bool NeighborList::needsRebuild(double max_nonaffine_displacement_sq, const LeesEdwardsBox& box) const {

@@ -7,14 +7,16 @@
 // At each build the particles are counting-sorted by cell (spatial sort), then each particle's neighbours
 // are gathered from the 27-cell stencil; for rows that wrap in y the stencil's x-range is shifted by ∓Δ
 // (the Lees–Edwards offset) per particle, so no extra rebuild is needed when the offset moves.
-// Storage: filled with a fixed stride per particle ("ELL", grown automatically if a particle overflows; this is
-// also the checkpointed form), then compacted for the force kernel into a sliced ELL: particles in groups of
-// W = simd::kKernelLanes consecutive (spatially sorted) rows; group g holds depth_g = max count in the group
-// columns of W indices, column k = every lane's k-th neighbour (a lane past its count repeats its own index,
-// which the kernel masks). The kernel then treats W particles per vector, one column per iteration.
+// Storage (sliced ELL): particles in groups of W = simd::kKernelLanes consecutive (spatially sorted) rows;
+// group g holds depth_g = max count in the group columns of W entries, column k = every lane's k-th neighbour
+// (a lane past its count repeats its own index, which the kernel masks). The kernel treats W particles per
+// vector, one column per iteration. Each thread fills its (static) share of the groups into its own slab, so
+// no per-particle fixed-stride copy exists (at N = 1e6 that copy was ~100 MB). Checkpoints hold the list as
+// fixed-stride rows ("ELL": count, stride, rows padded with 0), streamed row by row from this storage.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <utility>
 #include <vector>
 
@@ -40,10 +42,12 @@ class NeighborList {
 
   bool needsRebuild(double max_nonaffine_displacement_sq, const LeesEdwardsBox& box) const;
 
-  std::uint32_t stride() const { return stride_; }
-  // Neighbours of particle i: count(i) indices.
-  const std::uint32_t* neighbors(std::size_t i) const { return index_.data() + i * stride_; }
-  std::uint32_t count(std::size_t i) const { return count_[i]; }
+  // The k-th neighbour of particle i (k < count(i)), as a particle index.
+  std::uint32_t neighbor(std::size_t i, std::uint32_t k) const {
+    return group_columns_[i / kLanes][k * kLanes + i % kLanes] / kRecordStride;
+  }
+  std::uint32_t count(std::size_t i) const { return lane_count_[i]; }
+  std::size_t size() const { return n_; }
 
   // Kernel layout (sliced ELL, see above): groups of kLanes particles starting at g * kLanes.
   static constexpr unsigned kLanes = simd::kKernelLanes;
@@ -52,13 +56,15 @@ class NeighborList {
   // depth × kLanes entries, column-major: element k * kLanes + l is lane l's k-th neighbour j, stored as
   // kRecordStride × j (its record's offset in doubles in the kernel's packed array).
   static constexpr std::uint32_t kRecordStride = sizeof(KernelParticle) / sizeof(double);
-  const std::uint32_t* groupOffsets(std::size_t g) const { return group_index_.data() + group_offset_[g]; }
+  const std::uint32_t* groupOffsets(std::size_t g) const { return group_columns_[g]; }
   // kLanes counts (0 for lanes past the last particle).
   const std::uint32_t* laneCounts(std::size_t g) const { return lane_count_.data() + g * kLanes; }
   std::size_t builds() const { return builds_; }
   double buildStrain() const { return build_strain_; }
 
-  // Raw access for checkpointing (the list is part of the exact state: its order fixes summation order).
+  // Checkpoint form (the list is part of the exact state: its order fixes summation order): per particle
+  // its count and a row of `stride` entries (neighbours, then 0). ellStride() is a multiple of 4 above the
+  // largest count; ellRow writes row i. state() materialises the whole form (tests); restore() takes it.
   struct State {
     std::uint32_t stride;
     double build_strain;
@@ -66,30 +72,31 @@ class NeighborList {
     std::vector<std::uint32_t> count;
     std::vector<std::uint32_t> index;
   };
-  const std::vector<std::uint32_t>& counts() const { return count_; }
-  const std::vector<std::uint32_t>& indices() const { return index_; }
-  State state() const { return {stride_, build_strain_, builds_, count_, index_}; }
-  void restore(State&& s) {
-    stride_ = s.stride;
-    build_strain_ = s.build_strain;
-    builds_ = s.builds;
-    count_ = std::move(s.count);
-    index_ = std::move(s.index);
-    compact();
-  }
+  std::uint32_t ellStride() const;
+  void ellRow(std::size_t i, std::uint32_t stride, std::uint32_t* out) const;
+  const std::uint32_t* counts() const { return lane_count_.data(); }  // size() entries
+  State state() const;
+  void restore(State&& s);
+  // The same from a stream: read_rows(dst, k) writes the next k rows (k × stride entries) to dst.
+  void restore(double build_strain, std::uint64_t builds, const std::vector<std::uint32_t>& count,
+               std::uint32_t stride, const std::function<void(std::uint32_t*, std::size_t)>& read_rows);
 
   static constexpr std::uint32_t kMaxNeighbors = 512;
 
  private:
   void binParticles(const Particles& p, const LeesEdwardsBox& box);
-  bool fillList(const Particles& p, const LeesEdwardsBox& box, bool sorted);
-  void compact();  // ELL (count_, index_) → sliced ELL (group_*, lane_count_)
+  void fillList(const Particles& p, const LeesEdwardsBox& box, bool sorted);
+  void resizeGroups(std::size_t n);
+  // Append group g (rows: kLanes rows of row_stride entries, counts in lane_count_) to a slab.
+  void writeGroup(std::vector<std::uint32_t>& slab, std::size_t& used, std::size_t g, const std::uint32_t* rows,
+                  std::size_t row_stride);
+  void pointGroups();  // group_columns_ from group_slab_ / group_start_ (after every slab has its final size)
 
   double range_ = 1.0;
   double skin_ = 0.3;
-  std::uint32_t stride_ = 16;
   double build_strain_ = 0.0;
   std::uint64_t builds_ = 0;
+  std::size_t n_ = 0;
   int ncell_ = 0;  // cells per side
   double cell_width_ = 0.0;
   std::vector<std::uint32_t> cell_of_;     // cell index of each particle
@@ -99,12 +106,12 @@ class NeighborList {
   std::vector<double> sorted_x_, sorted_y_, sorted_z_;  // cell-ordered positions (unsorted builds only)
   std::vector<double> scratch_real_;
   std::vector<std::int64_t> scratch_id_;
-  std::vector<std::uint32_t> count_;
-  std::vector<std::uint32_t> index_;
-  std::vector<std::uint64_t> group_offset_;
+  std::vector<std::vector<std::uint32_t>> slabs_;  // one per thread of the last fill
+  std::vector<std::uint16_t> group_slab_;          // which slab holds group g
+  std::vector<std::size_t> group_start_;           // where in it
+  std::vector<const std::uint32_t*> group_columns_;
   std::vector<std::uint32_t> group_depth_;
   std::vector<std::uint32_t> lane_count_;
-  std::vector<std::uint32_t> group_index_;
 };
 
 }  // namespace jamflow

@@ -10,6 +10,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "jamflow/analysis/on_the_fly.hpp"
 #include "jamflow/checkpoint.hpp"
@@ -114,7 +115,14 @@ int runCommand(const RunOptions& opts) {
                                  opts.output_dir));
   if (!exists && opts.resume) throw InputError(fmt::format("--resume: no run directory '{}'", opts.output_dir));
 
-  System sys(cfg);
+  // Where a checkpoint fixes the system's config, the System is replaced in place (destroyed first, then
+  // built again in the same storage, to which `sys` keeps referring): never two copies of the state at once.
+  std::optional<System> sys_storage(std::in_place, cfg);
+  System& sys = *sys_storage;
+  auto rebuildSystem = [&](const Config& c) {
+    sys_storage.reset();
+    sys_storage.emplace(c);
+  };
   RunState state;
   std::string resumed_from;
   if (opts.resume) {
@@ -127,7 +135,7 @@ int runCommand(const RunOptions& opts) {
                                    key, opts.output_dir));
     }
     cfg.validate();
-    sys = System(cfg);
+    rebuildSystem(cfg);
     findCheckpoint(dir, resumed_from);
     deserializeCheckpointFile(resumed_from, sys, state);
     const std::string current = dir.path("checkpoint.bin");
@@ -163,7 +171,7 @@ int runCommand(const RunOptions& opts) {
         throw InputError(fmt::format("--from '{}': its system (n, phi, dispersity) differs from this config",
                                      opts.from_dir));
       // Restore straight into one System and retarget it: no second copy of the state (peak memory).
-      sys = System(src);
+      rebuildSystem(src);
       {
         RunState ignored;
         deserializeCheckpointFile(used, sys, ignored);

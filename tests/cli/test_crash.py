@@ -29,7 +29,8 @@ from jfcli import fast, set_args
 
 # Long enough for a dozen kills (about 1100 steps, 44 checkpoints, 22 trajectory frames).
 KILL_CFG = fast(run__strain=2.0, output__snapshot_every=0.1)
-SIGNAL_CFG = fast(output__snapshot_every=0.1)
+# Long enough (about 1100 steps) that the resumed run is still stepping when the signal is sent.
+SIGNAL_CFG = fast(run__strain=2.0, output__snapshot_every=0.1)
 
 
 def reference(jf, work, name, cfg, threads):

@@ -44,7 +44,7 @@ std::string compareWithBruteForce(const NeighborList& nl, const Particles& p, co
   for (std::size_t i = 0; i < n; ++i) {
     std::set<std::uint32_t> listed;
     for (std::uint32_t k = 0; k < nl.count(i); ++k) {
-      const std::uint32_t j = nl.neighbors(i)[k];
+      const std::uint32_t j = nl.neighbor(i, k);
       if (j >= n) return "index out of range";
       if (j == i) return "particle lists itself: " + std::to_string(i);
       if (!listed.insert(j).second) return "duplicate " + std::to_string(j) + " in the list of " + std::to_string(i);
