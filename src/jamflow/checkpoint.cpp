@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <functional>
@@ -113,11 +114,13 @@ class Reader {
   std::size_t size;
   std::size_t pos = 0;
   std::string path;
+  std::uint32_t version = kCheckpointVersion;  // of the file being read
 };
 
 struct Header {
   std::uint64_t payload;
   std::uint32_t crc;
+  std::uint32_t version;
 };
 
 // Validates the header against the file's actual size (bytes after the header).
@@ -138,6 +141,7 @@ Header parseHeader(const char* head, std::size_t available, std::uint64_t actual
                      kCheckpointVersion));
   if (version < 1) fail(fmt::format("unknown format version {}", version));
   if (reserved != 0) fail("corrupt header (reserved field is not zero)");
+  h.version = version;
   if (h.payload != actual_payload)
     fail(fmt::format("size {} does not match the header's {} (truncated or padded)", actual_payload, h.payload));
   return h;
@@ -148,7 +152,9 @@ Reader openPayload(const std::string& bytes, const std::string& path) {
   const Header h = parseHeader(bytes.data(), bytes.size(), bytes.size() < kHeader ? 0 : bytes.size() - kHeader, path);
   if (crc32(bytes.data() + kHeader, h.payload) != h.crc)
     throw InputError(fmt::format("checkpoint '{}' is unusable: checksum mismatch (the file is corrupt)", path));
-  return Reader(bytes.data() + kHeader, h.payload, path);
+  Reader r(bytes.data() + kHeader, h.payload, path);
+  r.version = h.version;
+  return r;
 }
 
 // An open checkpoint file positioned at its payload, header validated (not yet the CRC).
@@ -205,6 +211,14 @@ void writePayload(Writer& w, System& sys, const RunState& run) {
     for (std::size_t i = i0; i < i1; ++i) nl.ellRow(i, stride, rows.data() + (i - i0) * stride);
     w.bytes(reinterpret_cast<const char*>(rows.data()), (i1 - i0) * stride * sizeof(std::uint32_t));
   }
+  // Format 2: the near prefix, so that a resumed run evaluates the same pairs in the same order.
+  const std::size_t near_n = nl.nearValid() ? n : 0;
+  w.pod(static_cast<std::uint64_t>(near_n));
+  w.bytes(reinterpret_cast<const char*>(nl.nearCounts()), near_n * sizeof(std::uint32_t));
+  w.pod(nl.travel());
+  w.pod(nl.filterStrain());
+  w.pod(static_cast<std::uint64_t>(nl.stepsSincePartition()));
+  w.pod(static_cast<std::uint64_t>(nl.nearOff() ? 1 : 0));
   w.pod(run.start_strain);
   w.vec(run.samples);
   w.pod(run.layer_sum);
@@ -288,6 +302,23 @@ void readPayload(Reader& r, System& sys, RunState& run) {
     for (std::size_t k = 0; k < rows * stride; ++k)
       if (dst[k] >= n) r.fail("neighbour index out of range");
   });
+  if (r.version >= 2) {  // the near prefix (empty: none yet; the next force evaluation partitions)
+    std::vector<std::uint32_t> near;
+    r.vec(near);
+    const auto travel = r.pod<double>();
+    const auto filter_strain = r.pod<double>();
+    const auto steps_since = r.pod<std::uint64_t>();
+    const auto near_off = r.pod<std::uint64_t>();
+    if (near_off > 1) r.fail("corrupt neighbour-list flag");
+    if (!near.empty()) {
+      if (near.size() != n) r.fail("array length does not match the configuration");
+      for (std::size_t i = 0; i < n; ++i)
+        if (near[i] > count[i]) r.fail("near neighbour count out of range");
+      if (!(travel >= 0.0) || !std::isfinite(travel) || !std::isfinite(filter_strain))
+        r.fail("neighbour-list travel is not a finite non-negative number");
+      sys.neighborList().restoreNear(near, travel, filter_strain, steps_since, near_off == 1);
+    }
+  }
   run.start_strain = r.pod<double>();
   r.vec(run.samples);
   if (run.samples.size() % ThermoSample::kFields != 0) r.fail("thermo sample block has a wrong length");
@@ -336,6 +367,7 @@ std::string checkpointFileConfig(const std::string& path) {
 void deserializeCheckpointFile(const std::string& path, System& sys, RunState& run) {
   OpenFile file(path);
   Reader r(file.f, file.header.payload, path);
+  r.version = file.header.version;
   readPayload(r, sys, run);
   if (r.crc() != file.header.crc)
     throw InputError(fmt::format("checkpoint '{}' is unusable: checksum mismatch (the file is corrupt or changed "

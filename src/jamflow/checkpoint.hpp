@@ -28,7 +28,8 @@ struct RunState {
   std::vector<double> analysis;         // opaque state of on-the-fly analysis
 };
 
-constexpr std::uint32_t kCheckpointVersion = 1;
+// 1: first format; 2: adds the neighbour list's near prefix (counts, travel, strain at the partition).
+constexpr std::uint32_t kCheckpointVersion = 2;
 
 std::string serializeCheckpoint(System& sys, const RunState& run);
 // Streams the checkpoint to `path` crash-safely (temporary file, fsync, rename) without an in-memory copy.

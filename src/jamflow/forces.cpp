@@ -84,9 +84,10 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
       const typename S::Records me = S::gather(P, self);
       // Far from every face, listed partners need no minimum image (the result would be bit-identical).
       const bool interior = box.interiorLanes<S>(me.x, me.y, me.z, margin);
-      const std::uint32_t* __restrict counts = list.laneCounts(g);
+      // Only the near prefix of each lane's row: every contact is in it (neighbor_list.hpp).
+      const std::uint32_t* __restrict counts = list.laneNearCounts(g);
       const std::uint32_t* __restrict column = list.groupOffsets(g);
-      const std::uint32_t depth = list.groupDepth(g);
+      const std::uint32_t depth = list.groupNearDepth(g);
       V ax = zero, ay = zero, az = zero;
       for (std::uint32_t kk = 0; kk < depth; ++kk, column += W) {
         const typename S::Records o = S::gather(P, column);

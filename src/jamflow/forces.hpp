@@ -5,7 +5,8 @@
 //   elastic energy Σ k h²/2, dissipation rate Σ −f_dash v_n, contact count.
 // The kernel reads a packed copy of the state (KernelParticle: position, radius, velocity in one 64-byte
 // line, so each neighbour costs one cache line), treats W = simd::kKernelLanes particles per vector (one
-// neighbour column of the list's sliced ELL per iteration) and is branch-free over the neighbours:
+// neighbour column of the list's sliced ELL per iteration, over each row's near prefix, which holds every
+// possible contact) and is branch-free over the neighbours:
 // non-touching pairs are masked, not skipped. The full list visits every pair twice and each particle sums
 // its force in list order: race-free under OpenMP and bit-identical for any thread count. Reductions use
 // fixed blocks.

@@ -219,6 +219,7 @@ void NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool 
         kMaxNeighbors, r_list));
   }
   pointGroups();
+  resetNear();
 }
 
 std::uint32_t NeighborList::ellStride() const {
@@ -234,11 +235,20 @@ void NeighborList::ellRow(std::size_t i, std::uint32_t stride, std::uint32_t* ou
 }
 
 NeighborList::State NeighborList::state() const {
-  State s{ellStride(), build_strain_, builds_, std::vector<std::uint32_t>(lane_count_.begin(),
-                                                                          lane_count_.begin() + static_cast<std::ptrdiff_t>(n_)),
-          {}};
+  State s;
+  s.stride = ellStride();
+  s.build_strain = build_strain_;
+  s.builds = builds_;
+  s.count.assign(lane_count_.begin(), lane_count_.begin() + static_cast<std::ptrdiff_t>(n_));
   s.index.resize(n_ * s.stride);
   for (std::size_t i = 0; i < n_; ++i) ellRow(i, s.stride, s.index.data() + i * s.stride);
+  if (near_valid_) {
+    s.near.assign(lane_near_.begin(), lane_near_.begin() + static_cast<std::ptrdiff_t>(n_));
+    s.travel = travel_;
+    s.filter_strain = filter_strain_;
+    s.steps_since_partition = steps_since_partition_;
+    s.near_off = near_off_;
+  }
   return s;
 }
 
@@ -249,6 +259,7 @@ void NeighborList::restore(State&& s) {
     std::copy_n(rows, count * stride, dst);
     rows += count * stride;
   });
+  if (!s.near.empty()) restoreNear(s.near, s.travel, s.filter_strain, s.steps_since_partition, s.near_off);
 }
 
 void NeighborList::restore(double build_strain, std::uint64_t builds, const std::vector<std::uint32_t>& count,
@@ -277,6 +288,90 @@ void NeighborList::restore(double build_strain, std::uint64_t builds, const std:
     group_slab_[g] = 0;
   }
   pointGroups();
+  resetNear();
+}
+
+void NeighborList::resetNear() {
+  lane_near_ = lane_count_;
+  group_near_depth_ = group_depth_;
+  travel_ = 0.0;
+  filter_strain_ = 0.0;
+  near_valid_ = false;
+  near_off_ = false;
+  steps_since_partition_ = 0;
+}
+
+void NeighborList::restoreNear(const std::vector<std::uint32_t>& near, double travel, double filter_strain,
+                               std::uint64_t steps_since_partition, bool near_off) {
+  steps_since_partition_ = steps_since_partition;
+  near_off_ = near_off;
+  std::copy(near.begin(), near.end(), lane_near_.begin());
+  for (std::size_t g = 0; g < group_near_depth_.size(); ++g) {
+    std::uint32_t depth = 0;
+    for (unsigned l = 0; l < kLanes; ++l) depth = std::max(depth, lane_near_[g * kLanes + l]);
+    group_near_depth_[g] = depth;
+  }
+  travel_ = travel;
+  filter_strain_ = filter_strain;
+  near_valid_ = true;
+}
+
+bool NeighborList::needsNearPartition(const LeesEdwardsBox& box) const {
+  if (!near_valid_) return true;
+  if (near_off_) return false;
+  return 2.0 * travel_ + std::abs(box.strain() - filter_strain_) * listRadius() > nearSkin();
+}
+
+void NeighborList::partitionNear(const KernelParticle* P, const LeesEdwardsBox& box) {
+  if (near_valid_ && steps_since_partition_ < kMinPartitionSteps) {  // too frequent to pay: whole rows
+    lane_near_ = lane_count_;
+    group_near_depth_ = group_depth_;
+    near_off_ = true;
+    return;
+  }
+  steps_since_partition_ = 0;
+  using S = simd::Lanes;
+  static_assert(S::W == kLanes, "the list is grouped for the lane width");
+  using V = S::V;
+  const std::size_t ngroups = group_depth_.size();
+  const V r_near_sq = S::set1(nearRadius() * nearRadius());
+#pragma omp parallel for schedule(static)
+  for (std::size_t g = 0; g < ngroups; ++g) {
+    std::uint32_t* column = group_columns_[g];
+    const std::uint32_t depth = group_depth_[g];
+    const std::uint32_t* counts = lane_count_.data() + g * kLanes;
+    std::uint32_t self[kLanes];
+    for (unsigned l = 0; l < kLanes; ++l)
+      self[l] = kRecordStride * static_cast<std::uint32_t>(std::min(g * kLanes + l, n_ - 1));
+    const typename S::Records me = S::gather(P, self);
+    std::uint8_t near_bits[kMaxNeighbors];
+    for (std::uint32_t k = 0; k < depth; ++k) {
+      const typename S::Records o = S::gather(P, column + k * kLanes);
+      V dx = S::sub(me.x, o.x), dy = S::sub(me.y, o.y), dz = S::sub(me.z, o.z), unused = S::zero();
+      box.minImageLanes<S>(dx, dy, dz, unused);
+      const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
+      near_bits[k] = static_cast<std::uint8_t>(S::bits(S::both(S::lanesBelowCount(k, counts), S::less(r2, r_near_sq))));
+    }
+    std::uint32_t near_depth = 0;
+    for (unsigned l = 0; l < kLanes; ++l) {
+      std::uint32_t far[kMaxNeighbors];
+      std::uint32_t nn = 0, nf = 0;
+      for (std::uint32_t k = 0; k < counts[l]; ++k) {
+        const std::uint32_t e = column[k * kLanes + l];
+        if ((near_bits[k] >> l) & 1u)
+          column[(nn++) * kLanes + l] = e;  // nn ≤ k: never overwrites an entry not yet read
+        else
+          far[nf++] = e;
+      }
+      for (std::uint32_t f = 0; f < nf; ++f) column[(nn + f) * kLanes + l] = far[f];
+      lane_near_[g * kLanes + l] = nn;
+      near_depth = std::max(near_depth, nn);
+    }
+    group_near_depth_[g] = near_depth;
+  }
+  travel_ = 0.0;
+  filter_strain_ = box.strain();
+  near_valid_ = true;
 }
 
 bool NeighborList::needsRebuild(double max_nonaffine_displacement_sq, const LeesEdwardsBox& box) const {

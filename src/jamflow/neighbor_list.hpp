@@ -7,6 +7,14 @@
 // At each build the particles are counting-sorted by cell (spatial sort), then each particle's neighbours
 // are gathered from the 27-cell stencil; for rows that wrap in y the stencil's x-range is shifted by ∓Δ
 // (the Lees–Edwards offset) per particle, so no extra rebuild is needed when the offset moves.
+// Near prefix (two-level list): each lane's entries are kept partitioned, partners closer than
+//   r_near = 2 R_max + near_skin (near_skin = skin / 4) first, and the force kernel stops at the near count.
+//   The partition is redone when 2 Σ_steps max_i |Δr_i| + (γ − γ_filter) r_list > near_skin (Δr_i the
+//   nonaffine displacement of one step; by the triangle inequality Σ max bounds every particle's displacement
+//   since the partition), and at every build. Until the first partition the near prefix is the whole row.
+//   Where partitions would come less than kMinPartitionSteps steps apart (high rates), the prefix is switched
+//   off (whole rows) until the next build. Skipped entries contribute exactly zero, but the partition reorders
+//   rows, so its history fixes the summation order: the near state is part of the checkpoint.
 // Storage (sliced ELL): particles in groups of W = simd::kKernelLanes consecutive (spatially sorted) rows;
 // group g holds depth_g = max count in the group columns of W entries, column k = every lane's k-th neighbour
 // (a lane past its count repeats its own index, which the kernel masks). The kernel treats W particles per
@@ -59,6 +67,20 @@ class NeighborList {
   const std::uint32_t* groupOffsets(std::size_t g) const { return group_columns_[g]; }
   // kLanes counts (0 for lanes past the last particle).
   const std::uint32_t* laneCounts(std::size_t g) const { return lane_count_.data() + g * kLanes; }
+  // The near prefix: its depth and per-lane counts (see above); all contacts are within it.
+  std::uint32_t groupNearDepth(std::size_t g) const { return group_near_depth_[g]; }
+  const std::uint32_t* laneNearCounts(std::size_t g) const { return lane_near_.data() + g * kLanes; }
+  double nearRadius() const { return range_ + nearSkin(); }
+  double nearSkin() const { return 0.25 * skin_; }
+  // Per step: the largest nonaffine displacement of any particle in the step.
+  void addTravel(double max_step_displacement) {
+    travel_ += max_step_displacement;
+    ++steps_since_partition_;
+  }
+  static constexpr std::uint64_t kMinPartitionSteps = 8;
+  bool needsNearPartition(const LeesEdwardsBox& box) const;
+  // Reorders each lane's entries (stable: near ones first) from the packed positions P; resets the travel.
+  void partitionNear(const KernelParticle* P, const LeesEdwardsBox& box);
   std::size_t builds() const { return builds_; }
   double buildStrain() const { return build_strain_; }
 
@@ -71,7 +93,24 @@ class NeighborList {
     std::uint64_t builds;
     std::vector<std::uint32_t> count;
     std::vector<std::uint32_t> index;
+    // Near prefix (checkpoint format 2): counts, travel and strain at the last partition; near empty = none
+    // (the prefix is then the whole row and a partition is due).
+    std::vector<std::uint32_t> near;
+    double travel = 0.0;
+    double filter_strain = 0.0;
+    std::uint64_t steps_since_partition = 0;
+    bool near_off = false;
   };
+  // Near state alone (for the checkpoint writer): counts (size() entries), travel, strain at the partition.
+  const std::uint32_t* nearCounts() const { return lane_near_.data(); }
+  double travel() const { return travel_; }
+  double filterStrain() const { return filter_strain_; }
+  bool nearValid() const { return near_valid_; }
+  bool nearOff() const { return near_off_; }
+  std::uint64_t stepsSincePartition() const { return steps_since_partition_; }
+  // After restore(): install the saved near prefix (counts checked against the rows by the caller).
+  void restoreNear(const std::vector<std::uint32_t>& near, double travel, double filter_strain,
+                   std::uint64_t steps_since_partition, bool near_off);
   std::uint32_t ellStride() const;
   void ellRow(std::size_t i, std::uint32_t stride, std::uint32_t* out) const;
   const std::uint32_t* counts() const { return lane_count_.data(); }  // size() entries
@@ -109,7 +148,15 @@ class NeighborList {
   std::vector<std::vector<std::uint32_t>> slabs_;  // one per thread of the last fill
   std::vector<std::uint16_t> group_slab_;          // which slab holds group g
   std::vector<std::size_t> group_start_;           // where in it
-  std::vector<const std::uint32_t*> group_columns_;
+  std::vector<std::uint32_t*> group_columns_;
+  std::vector<std::uint32_t> group_near_depth_;
+  std::vector<std::uint32_t> lane_near_;
+  double travel_ = 0.0;
+  double filter_strain_ = 0.0;
+  bool near_valid_ = false;  // false: the near prefix is the whole row (after a build or an old checkpoint)
+  bool near_off_ = false;    // true: whole rows until the next build (partitions were too frequent)
+  std::uint64_t steps_since_partition_ = 0;
+  void resetNear();          // near prefix := whole rows, partition due
   std::vector<std::uint32_t> group_depth_;
   std::vector<std::uint32_t> lane_count_;
 };

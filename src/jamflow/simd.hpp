@@ -54,6 +54,7 @@ struct Scalar {
   static M both(M a, M b) { return a && b; }
   static M either(M a, M b) { return a || b; }
   static bool any(M m) { return m; }
+  static unsigned bits(M m) { return m ? 1u : 0u; }  // bit l = lane l
   static V orZero(M m, V a) { return m ? a : 0.0; }
   static M lanesBelowCount(std::uint32_t k, const std::uint32_t* counts) { return k < counts[0]; }
   static V loadu(const double* p) { return *p; }
@@ -107,6 +108,7 @@ struct Avx2 {
   static M both(M a, M b) { return _mm256_and_pd(a, b); }
   static M either(M a, M b) { return _mm256_or_pd(a, b); }
   static bool any(M m) { return _mm256_movemask_pd(m) != 0; }
+  static unsigned bits(M m) { return static_cast<unsigned>(_mm256_movemask_pd(m)); }  // bit l = lane l
   static V orZero(M m, V a) { return _mm256_and_pd(m, a); }
   static M lanesBelowCount(std::uint32_t k, const std::uint32_t* counts) {
     const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(counts));
@@ -207,6 +209,7 @@ struct Avx512 {
   static M both(M a, M b) { return static_cast<M>(a & b); }
   static M either(M a, M b) { return static_cast<M>(a | b); }
   static bool any(M m) { return m != 0; }
+  static unsigned bits(M m) { return m; }  // bit l = lane l
   static V orZero(M m, V a) { return _mm512_maskz_mov_pd(m, a); }
   static M lanesBelowCount(std::uint32_t k, const std::uint32_t* counts) {
     const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(counts));

@@ -117,7 +117,7 @@ void System::relaxOverlaps(bool quiet) {
       for (auto* a : {&p_.vx, &p_.vy, &p_.vz}) std::fill(a->begin(), a->end(), 0.0);
     }
     // Semi-implicit Euler step of the fictitious dynamics.
-    double max_disp2 = 0.0;
+    double max_disp2 = 0.0, max_step2 = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       p_.vx[i] += dt * p_.fx[i] / p_.mass;
       p_.vy[i] += dt * p_.fy[i] / p_.mass;
@@ -130,8 +130,10 @@ void System::relaxOverlaps(bool quiet) {
       p_.dy_nl[i] += ddy;
       p_.dz_nl[i] += ddz;
       max_disp2 = std::max(max_disp2, p_.dx_nl[i] * p_.dx_nl[i] + p_.dy_nl[i] * p_.dy_nl[i] + p_.dz_nl[i] * p_.dz_nl[i]);
+      max_step2 = std::max(max_step2, ddx * ddx + ddy * ddy + ddz * ddz);
       box_.wrap(p_.x[i], p_.y[i], p_.z[i], p_.vx[i], p_.ix[i], p_.iy[i], p_.iz[i]);
     }
+    list_.addTravel(std::sqrt(max_step2));
     if (list_.needsRebuild(max_disp2, box_)) rebuildList();
     evaluateForces(false);
   }
@@ -150,6 +152,7 @@ void System::rebuildList() {
 ContactMeasures System::evaluateForces(bool measure) {
   if (list_.builds() == 0) rebuildList();
   packState(0.0);
+  if (list_.needsNearPartition(box_)) partitionNear();
   return computeForcesPacked(packed_, p_, list_, box_, law_, measure, 0.0);
 }
 
@@ -184,7 +187,7 @@ struct DriftArrays {
 // vectors where some particle left the box.
 template <class S, bool Sllod>
 inline void driftLanes(const DriftArrays& a, std::size_t i, const LeesEdwardsBox& box, double dt, double inv_m,
-                       typename S::V& max_disp2) {
+                       typename S::V& max_disp2, typename S::V& max_step2) {
   using V = typename S::V;
   const V half = S::set1(0.5 * dt), step = S::set1(dt), im = S::set1(inv_m);
   const V fx = S::loadu(a.fx + i), fy = S::loadu(a.fy + i), fz = S::loadu(a.fz + i);
@@ -210,6 +213,7 @@ inline void driftLanes(const DriftArrays& a, std::size_t i, const LeesEdwardsBox
   S::storeu(a.nly + i, nly);
   S::storeu(a.nlz + i, nlz);
   max_disp2 = S::max(max_disp2, S::add(S::add(S::mul(nlx, nlx), S::mul(nly, nly)), S::mul(nlz, nlz)));
+  max_step2 = S::max(max_step2, S::add(S::add(S::mul(ddx, ddx), S::mul(ddy, ddy)), S::mul(ddz, ddz)));
   const V lab_hx = Sllod ? S::add(hx, u_mid) : hx;
   V px = S::add(S::loadu(a.x + i), S::mul(step, lab_hx));
   V py = S::add(y0, S::mul(step, hy));
@@ -249,7 +253,7 @@ inline void driftLanes(const DriftArrays& a, std::size_t i, const LeesEdwardsBox
 }  // namespace
 
 template <bool Sllod>
-double System::drift(double dt) {
+System::DriftMaxima System::drift(double dt) {
   using L = simd::Lanes;
   const std::size_t n = p_.size();
   const DriftArrays a{p_.x.data(),     p_.y.data(),     p_.z.data(),     p_.vx.data(),    p_.vy.data(),
@@ -258,21 +262,25 @@ double System::drift(double dt) {
                       p_.dz_nl.data(), p_.ix.data(),    p_.iy.data(),    p_.iz.data(),    packed_.data()};
   const double inv_m = 1.0 / p_.mass;
   const std::size_t nvec = n / L::W;
-  double max_disp2 = 0.0;
-#pragma omp parallel reduction(max : max_disp2)
+  double max_disp2 = 0.0, max_step2 = 0.0;
+#pragma omp parallel reduction(max : max_disp2, max_step2)
   {
-    L::V local = L::zero();
+    L::V local = L::zero(), local_step = L::zero();
 #pragma omp for schedule(static) nowait
-    for (std::size_t c = 0; c < nvec; ++c) driftLanes<L, Sllod>(a, c * L::W, box_, dt, inv_m, local);
+    for (std::size_t c = 0; c < nvec; ++c) driftLanes<L, Sllod>(a, c * L::W, box_, dt, inv_m, local, local_step);
     max_disp2 = std::max(max_disp2, L::maxLane(local));
+    max_step2 = std::max(max_step2, L::maxLane(local_step));
   }
   for (std::size_t i = nvec * L::W; i < n; ++i) {
-    double local = 0.0;
-    driftLanes<simd::Scalar, Sllod>(a, i, box_, dt, inv_m, local);
+    double local = 0.0, local_step = 0.0;
+    driftLanes<simd::Scalar, Sllod>(a, i, box_, dt, inv_m, local, local_step);
     max_disp2 = std::max(max_disp2, local);
+    max_step2 = std::max(max_step2, local_step);
   }
-  return max_disp2;
+  return {max_disp2, max_step2};
 }
+
+void System::partitionNear() { list_.partitionNear(packed_.data(), box_); }
 
 void System::closingSllodKick(double half_dt) {
   // The kernel's fused kick added (dt/2) F_x/M; SLLOD adds the coupling (dt/2)(−γ̇ c_y(t+dt)), and vy already
@@ -285,11 +293,13 @@ void System::closingSllodKick(double half_dt) {
 ContactMeasures System::step(bool measure) {
   const double half = 0.5 * dt_;
   box_.advance(dt_);
-  const double max_disp2 = sllod_ ? drift<true>(dt_) : drift<false>(dt_);
-  if (list_.needsRebuild(max_disp2, box_)) {
+  const DriftMaxima moved = sllod_ ? drift<true>(dt_) : drift<false>(dt_);
+  list_.addTravel(std::sqrt(moved.step_sq));
+  if (list_.needsRebuild(moved.since_build_sq, box_)) {
     rebuildList();
     packState(half);
   }
+  if (list_.needsNearPartition(box_)) partitionNear();  // packed_ holds the positions at t + dt
   const ContactMeasures m = computeForcesPacked(packed_, p_, list_, box_, law_, measure, half);
   if (sllod_) closingSllodKick(half);
   ++step_;

@@ -69,8 +69,13 @@ class System {
 
  private:
   void rebuildList();
+  struct DriftMaxima {
+    double since_build_sq;  // max |δr since build|²
+    double step_sq;         // max |δr of this step|²
+  };
   template <bool Sllod>
-  double drift(double dt);  // returns max |δr since build|²
+  DriftMaxima drift(double dt);
+  void partitionNear();  // the list's near prefix from packed_ (current positions)
   void closingSllodKick(double half_dt);
   void relaxOverlaps(bool quiet);
 

@@ -141,13 +141,14 @@ def fresh_dir(path):
 # ---- checkpoint format (src/jamflow/checkpoint.hpp) ----
 #   magic "JAMFLOWC" | u32 version | u32 reserved | u64 payload bytes | u32 CRC-32 | payload
 HEADER = 28
+CHECKPOINT_VERSION = 2  # kCheckpointVersion
 
 
 def checkpoint_valid(data):
     if len(data) < HEADER or data[:8] != b"JAMFLOWC":
         return False
     version, _, size, crc = struct.unpack_from("<IIQI", data, 8)
-    return version == 1 and size == len(data) - HEADER and zlib.crc32(data[HEADER:]) == crc
+    return version == CHECKPOINT_VERSION and size == len(data) - HEADER and zlib.crc32(data[HEADER:]) == crc
 
 
 def checkpoint_reseal(data):

@@ -597,10 +597,10 @@ def _(ctx):
 def _(ctx):
     def patch(b):
         a = bytearray(b)
-        a[8:12] = (2).to_bytes(4, "little")
+        a[8:12] = (jfcli.CHECKPOINT_VERSION + 1).to_bytes(4, "little")
         return bytes(a)
 
-    checkpoint_case(ctx, patch, [r"newer", r"version 2"], both=True)
+    checkpoint_case(ctx, patch, [r"newer", rf"version {jfcli.CHECKPOINT_VERSION + 1}"], both=True)
 
 
 @case("checkpoint_version_zero")

@@ -218,5 +218,48 @@ TEST(NeighborList, StaysCompleteWhileSteppingUnderShear) {
   EXPECT_GT(sys.neighborList().builds() - builds0, 10u);
 }
 
+// The near prefix (two-level list) must hold every pair closer than 2 R_max at every step, between partitions
+// too, and be shorter than the full rows (so the kernel skips pairs).
+TEST(NeighborList, NearPrefixHoldsEveryContactBetweenPartitions) {
+  Config cfg;
+  cfg.n = 2000;
+  cfg.phi = 0.639;
+  cfg.rate = 0.05;
+  cfg.dt = 0.02;
+  System sys(cfg);
+  sys.initialiseRandom(11, true);
+  const Particles& p = sys.particles();
+  const NeighborList& nl = sys.neighborList();
+  const double range = nl.nearRadius() - nl.nearSkin();  // 2 R_max
+  std::size_t near_total = 0, full_total = 0, partitions = 0;
+  double last_travel = 0.0;
+  for (int s = 1; s <= 600; ++s) {
+    sys.step(false);
+    if (nl.travel() < last_travel) ++partitions;
+    last_travel = nl.travel();
+    if (s % 3 != 0) continue;
+    ASSERT_TRUE(nl.nearValid());
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const std::uint32_t* near = nl.laneNearCounts(i / NeighborList::kLanes);
+      const std::uint32_t nn = near[i % NeighborList::kLanes];
+      ASSERT_LE(nn, nl.count(i));
+      near_total += nn;
+      full_total += nl.count(i);
+      std::set<std::uint32_t> in_near;
+      for (std::uint32_t k = 0; k < nn; ++k) in_near.insert(nl.neighbor(i, k));
+      for (std::uint32_t k = 0; k < nl.count(i); ++k) {
+        const std::uint32_t j = nl.neighbor(i, k);
+        double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+        sys.box().minImage(dx, dy, dz);
+        if (dx * dx + dy * dy + dz * dz < range * range) {
+          ASSERT_TRUE(in_near.count(j)) << "step " << s << " pair " << i << "," << j;
+        }
+      }
+    }
+  }
+  EXPECT_GT(partitions, 5u);
+  EXPECT_LT(static_cast<double>(near_total), 0.85 * static_cast<double>(full_total));
+}
+
 }  // namespace
 }  // namespace jamflow
