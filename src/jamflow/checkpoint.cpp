@@ -215,10 +215,11 @@ void writePayload(Writer& w, System& sys, const RunState& run) {
   const std::size_t near_n = nl.nearValid() ? n : 0;
   w.pod(static_cast<std::uint64_t>(near_n));
   w.bytes(reinterpret_cast<const char*>(nl.nearCounts()), near_n * sizeof(std::uint32_t));
-  w.pod(nl.travel());
-  w.pod(nl.filterStrain());
-  w.pod(static_cast<std::uint64_t>(nl.stepsSincePartition()));
-  w.pod(static_cast<std::uint64_t>(nl.nearOff() ? 1 : 0));
+  const NeighborList::NearFilter& filter = nl.nearFilter();
+  w.pod(filter.travel);
+  w.pod(filter.strain);
+  w.pod(static_cast<std::uint64_t>(filter.steps_since_partition));
+  w.pod(static_cast<std::uint64_t>(filter.off ? 1 : 0));
   w.pod(run.start_strain);
   w.vec(run.samples);
   w.pod(run.layer_sum);
@@ -305,18 +306,20 @@ void readPayload(Reader& r, System& sys, RunState& run) {
   if (r.version >= 2) {  // the near prefix (empty: none yet; the next force evaluation partitions)
     std::vector<std::uint32_t> near;
     r.vec(near);
-    const auto travel = r.pod<double>();
-    const auto filter_strain = r.pod<double>();
-    const auto steps_since = r.pod<std::uint64_t>();
-    const auto near_off = r.pod<std::uint64_t>();
-    if (near_off > 1) r.fail("corrupt neighbour-list flag");
+    NeighborList::NearFilter filter;
+    filter.travel = r.pod<double>();
+    filter.strain = r.pod<double>();
+    filter.steps_since_partition = r.pod<std::uint64_t>();
+    const auto off = r.pod<std::uint64_t>();
+    if (off > 1) r.fail("corrupt neighbour-list flag");
+    filter.off = off == 1;
     if (!near.empty()) {
       if (near.size() != n) r.fail("array length does not match the configuration");
       for (std::size_t i = 0; i < n; ++i)
         if (near[i] > count[i]) r.fail("near neighbour count out of range");
-      if (!(travel >= 0.0) || !std::isfinite(travel) || !std::isfinite(filter_strain))
+      if (!(filter.travel >= 0.0) || !std::isfinite(filter.travel) || !std::isfinite(filter.strain))
         r.fail("neighbour-list travel is not a finite non-negative number");
-      sys.neighborList().restoreNear(near, travel, filter_strain, steps_since, near_off == 1);
+      sys.neighborList().restoreNear(near, filter);
     }
   }
   run.start_strain = r.pod<double>();

@@ -15,6 +15,13 @@
 namespace jamflow {
 
 namespace {
+// The depth of a group of the sliced ELL: its largest lane count.
+inline std::uint32_t groupDepthOf(const std::uint32_t* lane_counts) {
+  std::uint32_t depth = 0;
+  for (unsigned l = 0; l < NeighborList::kLanes; ++l) depth = std::max(depth, lane_counts[l]);
+  return depth;
+}
+
 // Periodic cell index; c is at most a few cells outside [0, n), so no integer division is needed.
 inline int wrapIndex(int c, int n) {
   while (c < 0) c += n;
@@ -89,8 +96,7 @@ void NeighborList::resizeGroups(std::size_t n) {
 void NeighborList::writeGroup(std::vector<std::uint32_t>& slab, std::size_t& used, std::size_t g,
                               const std::uint32_t* rows, std::size_t row_stride) {
   const std::uint32_t* counts = lane_count_.data() + g * kLanes;
-  std::uint32_t depth = 0;
-  for (unsigned l = 0; l < kLanes; ++l) depth = std::max(depth, counts[l]);
+  const std::uint32_t depth = groupDepthOf(counts);
   const std::size_t need = used + std::size_t{depth} * kLanes;
   if (need > slab.size()) slab.resize(std::max(need, slab.size() + slab.size() / 4 + 65536));  // rare: kept
   std::uint32_t* out = slab.data() + used;
@@ -244,10 +250,7 @@ NeighborList::State NeighborList::state() const {
   for (std::size_t i = 0; i < n_; ++i) ellRow(i, s.stride, s.index.data() + i * s.stride);
   if (near_valid_) {
     s.near.assign(lane_near_.begin(), lane_near_.begin() + static_cast<std::ptrdiff_t>(n_));
-    s.travel = travel_;
-    s.filter_strain = filter_strain_;
-    s.steps_since_partition = steps_since_partition_;
-    s.near_off = near_off_;
+    s.filter = near_filter_;
   }
   return s;
 }
@@ -259,7 +262,7 @@ void NeighborList::restore(State&& s) {
     std::copy_n(rows, count * stride, dst);
     rows += count * stride;
   });
-  if (!s.near.empty()) restoreNear(s.near, s.travel, s.filter_strain, s.steps_since_partition, s.near_off);
+  if (!s.near.empty()) restoreNear(s.near, s.filter);
 }
 
 void NeighborList::restore(double build_strain, std::uint64_t builds, const std::vector<std::uint32_t>& count,
@@ -273,11 +276,8 @@ void NeighborList::restore(double build_strain, std::uint64_t builds, const std:
   slabs_.resize(std::max<std::size_t>(1, slabs_.size()));
   for (std::size_t t = 1; t < slabs_.size(); ++t) std::vector<std::uint32_t>().swap(slabs_[t]);
   std::size_t total = 0;
-  for (std::size_t g = 0; g < group_depth_.size(); ++g) {
-    std::uint32_t depth = 0;
-    for (unsigned l = 0; l < kLanes; ++l) depth = std::max(depth, lane_count_[g * kLanes + l]);
-    total += std::size_t{depth} * kLanes;
-  }
+  for (std::size_t g = 0; g < group_depth_.size(); ++g)
+    total += std::size_t{groupDepthOf(lane_count_.data() + g * kLanes)} * kLanes;
   slabs_[0].resize(total);
   std::vector<std::uint32_t> rows(std::size_t{kLanes} * stride);
   std::size_t used = 0;
@@ -291,45 +291,41 @@ void NeighborList::restore(double build_strain, std::uint64_t builds, const std:
   resetNear();
 }
 
-void NeighborList::resetNear() {
+void NeighborList::useWholeRows() {
   lane_near_ = lane_count_;
   group_near_depth_ = group_depth_;
-  travel_ = 0.0;
-  filter_strain_ = 0.0;
-  near_valid_ = false;
-  near_off_ = false;
-  steps_since_partition_ = 0;
 }
 
-void NeighborList::restoreNear(const std::vector<std::uint32_t>& near, double travel, double filter_strain,
-                               std::uint64_t steps_since_partition, bool near_off) {
-  steps_since_partition_ = steps_since_partition;
-  near_off_ = near_off;
+void NeighborList::setNearDepths() {
+  for (std::size_t g = 0; g < group_near_depth_.size(); ++g)
+    group_near_depth_[g] = groupDepthOf(lane_near_.data() + g * kLanes);
+}
+
+void NeighborList::resetNear() {
+  useWholeRows();
+  near_filter_ = NearFilter{};
+  near_valid_ = false;
+}
+
+void NeighborList::restoreNear(const std::vector<std::uint32_t>& near, const NearFilter& filter) {
   std::copy(near.begin(), near.end(), lane_near_.begin());
-  for (std::size_t g = 0; g < group_near_depth_.size(); ++g) {
-    std::uint32_t depth = 0;
-    for (unsigned l = 0; l < kLanes; ++l) depth = std::max(depth, lane_near_[g * kLanes + l]);
-    group_near_depth_[g] = depth;
-  }
-  travel_ = travel;
-  filter_strain_ = filter_strain;
+  setNearDepths();
+  near_filter_ = filter;
   near_valid_ = true;
 }
 
 bool NeighborList::needsNearPartition(const LeesEdwardsBox& box) const {
   if (!near_valid_) return true;
-  if (near_off_) return false;
-  return 2.0 * travel_ + std::abs(box.strain() - filter_strain_) * listRadius() > nearSkin();
+  if (near_filter_.off) return false;
+  return 2.0 * near_filter_.travel + std::abs(box.strain() - near_filter_.strain) * listRadius() > nearSkin();
 }
 
 void NeighborList::partitionNear(const KernelParticle* P, const LeesEdwardsBox& box) {
-  if (near_valid_ && steps_since_partition_ < kMinPartitionSteps) {  // too frequent to pay: whole rows
-    lane_near_ = lane_count_;
-    group_near_depth_ = group_depth_;
-    near_off_ = true;
+  if (near_valid_ && near_filter_.steps_since_partition < kMinPartitionSteps) {  // too frequent to pay
+    useWholeRows();
+    near_filter_.off = true;
     return;
   }
-  steps_since_partition_ = 0;
   using S = simd::Lanes;
   static_assert(S::W == kLanes, "the list is grouped for the lane width");
   using V = S::V;
@@ -352,7 +348,6 @@ void NeighborList::partitionNear(const KernelParticle* P, const LeesEdwardsBox& 
       const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
       near_bits[k] = static_cast<std::uint8_t>(S::bits(S::both(S::lanesBelowCount(k, counts), S::less(r2, r_near_sq))));
     }
-    std::uint32_t near_depth = 0;
     for (unsigned l = 0; l < kLanes; ++l) {
       std::uint32_t far[kMaxNeighbors];
       std::uint32_t nn = 0, nf = 0;
@@ -365,12 +360,10 @@ void NeighborList::partitionNear(const KernelParticle* P, const LeesEdwardsBox& 
       }
       for (std::uint32_t f = 0; f < nf; ++f) column[(nn + f) * kLanes + l] = far[f];
       lane_near_[g * kLanes + l] = nn;
-      near_depth = std::max(near_depth, nn);
     }
-    group_near_depth_[g] = near_depth;
+    group_near_depth_[g] = groupDepthOf(lane_near_.data() + g * kLanes);
   }
-  travel_ = 0.0;
-  filter_strain_ = box.strain();
+  near_filter_ = NearFilter{0.0, box.strain(), 0, false};
   near_valid_ = true;
 }
 

@@ -74,8 +74,8 @@ class NeighborList {
   double nearSkin() const { return 0.25 * skin_; }
   // Per step: the largest nonaffine displacement of any particle in the step.
   void addTravel(double max_step_displacement) {
-    travel_ += max_step_displacement;
-    ++steps_since_partition_;
+    near_filter_.travel += max_step_displacement;
+    ++near_filter_.steps_since_partition;
   }
   static constexpr std::uint64_t kMinPartitionSteps = 8;
   bool needsNearPartition(const LeesEdwardsBox& box) const;
@@ -87,30 +87,28 @@ class NeighborList {
   // Checkpoint form (the list is part of the exact state: its order fixes summation order): per particle
   // its count and a row of `stride` entries (neighbours, then 0). ellStride() is a multiple of 4 above the
   // largest count; ellRow writes row i. state() materialises the whole form (tests); restore() takes it.
+  // The near prefix's schedule (checkpoint format 2, with the near counts).
+  struct NearFilter {
+    double travel = 0.0;         // Σ_steps max_i |Δr_i| since the last partition
+    double strain = 0.0;         // γ at the last partition
+    std::uint64_t steps_since_partition = 0;
+    bool off = false;            // whole rows until the next build (partitions were too frequent)
+  };
   struct State {
     std::uint32_t stride;
     double build_strain;
     std::uint64_t builds;
     std::vector<std::uint32_t> count;
     std::vector<std::uint32_t> index;
-    // Near prefix (checkpoint format 2): counts, travel and strain at the last partition; near empty = none
-    // (the prefix is then the whole row and a partition is due).
-    std::vector<std::uint32_t> near;
-    double travel = 0.0;
-    double filter_strain = 0.0;
-    std::uint64_t steps_since_partition = 0;
-    bool near_off = false;
+    std::vector<std::uint32_t> near;  // empty: no partition yet (the prefix is the whole row, one is due)
+    NearFilter filter;
   };
-  // Near state alone (for the checkpoint writer): counts (size() entries), travel, strain at the partition.
-  const std::uint32_t* nearCounts() const { return lane_near_.data(); }
-  double travel() const { return travel_; }
-  double filterStrain() const { return filter_strain_; }
+  // Near state (for the checkpoint writer): valid once partitioned; counts (size() entries); schedule.
   bool nearValid() const { return near_valid_; }
-  bool nearOff() const { return near_off_; }
-  std::uint64_t stepsSincePartition() const { return steps_since_partition_; }
+  const std::uint32_t* nearCounts() const { return lane_near_.data(); }
+  const NearFilter& nearFilter() const { return near_filter_; }
   // After restore(): install the saved near prefix (counts checked against the rows by the caller).
-  void restoreNear(const std::vector<std::uint32_t>& near, double travel, double filter_strain,
-                   std::uint64_t steps_since_partition, bool near_off);
+  void restoreNear(const std::vector<std::uint32_t>& near, const NearFilter& filter);
   std::uint32_t ellStride() const;
   void ellRow(std::size_t i, std::uint32_t stride, std::uint32_t* out) const;
   const std::uint32_t* counts() const { return lane_count_.data(); }  // size() entries
@@ -151,12 +149,11 @@ class NeighborList {
   std::vector<std::uint32_t*> group_columns_;
   std::vector<std::uint32_t> group_near_depth_;
   std::vector<std::uint32_t> lane_near_;
-  double travel_ = 0.0;
-  double filter_strain_ = 0.0;
+  NearFilter near_filter_;
   bool near_valid_ = false;  // false: the near prefix is the whole row (after a build or an old checkpoint)
-  bool near_off_ = false;    // true: whole rows until the next build (partitions were too frequent)
-  std::uint64_t steps_since_partition_ = 0;
   void resetNear();          // near prefix := whole rows, partition due
+  void useWholeRows();       // near counts := full counts
+  void setNearDepths();      // group_near_depth_ from lane_near_
   std::vector<std::uint32_t> group_depth_;
   std::vector<std::uint32_t> lane_count_;
 };

@@ -46,6 +46,11 @@ void expectSameState(System& a, System& b) {
   EXPECT_EQ(la.builds, lb.builds);
   EXPECT_TRUE(bitEqual(la.count, lb.count));
   EXPECT_TRUE(bitEqual(la.index, lb.index));
+  EXPECT_TRUE(bitEqual(la.near, lb.near));
+  EXPECT_TRUE(bitEqual(la.filter.travel, lb.filter.travel));
+  EXPECT_TRUE(bitEqual(la.filter.strain, lb.filter.strain));
+  EXPECT_EQ(la.filter.steps_since_partition, lb.filter.steps_since_partition);
+  EXPECT_EQ(la.filter.off, lb.filter.off);
 }
 
 Config smallConfig(const char* driving = "boundary") {

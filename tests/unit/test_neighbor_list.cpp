@@ -235,8 +235,8 @@ TEST(NeighborList, NearPrefixHoldsEveryContactBetweenPartitions) {
   double last_travel = 0.0;
   for (int s = 1; s <= 600; ++s) {
     sys.step(false);
-    if (nl.travel() < last_travel) ++partitions;
-    last_travel = nl.travel();
+    if (nl.nearFilter().travel < last_travel) ++partitions;
+    last_travel = nl.nearFilter().travel;
     if (s % 3 != 0) continue;
     ASSERT_TRUE(nl.nearValid());
     for (std::size_t i = 0; i < p.size(); ++i) {
