@@ -7,6 +7,7 @@ add_library(jamflow_core STATIC
   jamflow/particles.cpp
   jamflow/neighbor_list.cpp
   jamflow/forces.cpp
+  jamflow/work_split.cpp
   jamflow/system.cpp
   jamflow/config.cpp
   jamflow/observables.cpp

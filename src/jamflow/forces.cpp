@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <omp.h>
+
 namespace jamflow {
 
 ContactMeasures& ContactMeasures::operator+=(const ContactMeasures& o) {
@@ -42,7 +44,7 @@ inline void accumulateMeasures(ContactMeasures& m, double dx, double dy, double 
 // Each lane sums its own particle's pair forces in list order, so results do not depend on the thread count.
 template <class S, bool Measure, bool Kick>
 ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, Particles& p, const NeighborList& list,
-                            const LeesEdwardsBox& box, const HookeDashpot& law, double kick_dt) {
+                            const LeesEdwardsBox& box, const HookeDashpot& law, double kick_dt, WorkSplit* split) {
   using V = typename S::V;
   using M = typename S::M;
   constexpr unsigned W = S::W;
@@ -61,16 +63,22 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
   // Listed partners stay within r_list + skin of each other until the next build (the rebuild rule).
   const double margin = list.listRadius() + list.skin();
 
-  // Reductions in fixed blocks of particles, so the measures too are independent of the thread count.
-  constexpr std::size_t kBlockGroups = 1024 / W;
+  // Reductions in fixed blocks of particles, so the measures too are independent of the thread count; each
+  // thread takes a contiguous range of blocks (its share of the split, timed for the next re-balance).
+  constexpr std::size_t kBlockGroups = kForceBlockParticles / W;
   const std::size_t ngroups = list.groups();
-  const std::size_t nblocks = (ngroups + kBlockGroups - 1) / kBlockGroups;
+  const std::size_t nblocks = forceBlocks(n);
   static thread_local std::vector<ContactMeasures> block_measures;
   if constexpr (Measure) block_measures.assign(nblocks, ContactMeasures{});
   ContactMeasures* measures = block_measures.data();
 
-#pragma omp parallel for schedule(static)
-  for (std::size_t b = 0; b < nblocks; ++b) {
+#pragma omp parallel
+  {
+  const int thread = omp_get_thread_num();
+  const double start = split ? omp_get_wtime() : 0.0;
+  const auto [first_block, end_block] = split ? split->range(nblocks, thread, omp_get_num_threads())
+                                              : WorkSplit::even(nblocks, thread, omp_get_num_threads());
+  for (std::size_t b = first_block; b < end_block; ++b) {
     // Measure accumulators (per lane): 6 elastic, 6 dashpot, energy, dissipation, contacts, max overlap.
     V acc[16];
     if constexpr (Measure)
@@ -170,6 +178,8 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
       measures[b] = local;
     }
   }
+  if (split) split->addTime(thread, omp_get_wtime() - start);
+  }
   ContactMeasures total;
   if constexpr (Measure)
     for (std::size_t b = 0; b < nblocks; ++b) total += measures[b];
@@ -180,13 +190,13 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
 
 ContactMeasures computeForcesPacked(const std::vector<KernelParticle>& packed, Particles& p, const NeighborList& list,
                                     const LeesEdwardsBox& box, const HookeDashpot& law, bool measure,
-                                    double kick_dt) {
+                                    double kick_dt, WorkSplit* split) {
   const std::size_t n = p.size();
   if (kick_dt > 0.0)
-    return measure ? forceKernel<simd::Lanes, true, true>(packed.data(), n, p, list, box, law, kick_dt)
-                   : forceKernel<simd::Lanes, false, true>(packed.data(), n, p, list, box, law, kick_dt);
-  return measure ? forceKernel<simd::Lanes, true, false>(packed.data(), n, p, list, box, law, 0.0)
-                 : forceKernel<simd::Lanes, false, false>(packed.data(), n, p, list, box, law, 0.0);
+    return measure ? forceKernel<simd::Lanes, true, true>(packed.data(), n, p, list, box, law, kick_dt, split)
+                   : forceKernel<simd::Lanes, false, true>(packed.data(), n, p, list, box, law, kick_dt, split);
+  return measure ? forceKernel<simd::Lanes, true, false>(packed.data(), n, p, list, box, law, 0.0, split)
+                 : forceKernel<simd::Lanes, false, false>(packed.data(), n, p, list, box, law, 0.0, split);
 }
 
 ContactMeasures computeForces(Particles& p, VelocityView v, const NeighborList& list, const LeesEdwardsBox& box,
@@ -194,7 +204,7 @@ ContactMeasures computeForces(Particles& p, VelocityView v, const NeighborList& 
   std::vector<KernelParticle> packed(p.size());
   for (std::size_t i = 0; i < p.size(); ++i)
     packed[i] = {p.x[i], p.y[i], p.z[i], p.radius[i], v.vx[i], v.vy[i], v.vz[i], 0.0};
-  return computeForcesPacked(packed, p, list, box, law, measure, 0.0);
+  return computeForcesPacked(packed, p, list, box, law, measure, 0.0, nullptr);
 }
 
 ContactMeasures referenceForces(const Particles& p, VelocityView v, const LeesEdwardsBox& box, const HookeDashpot& law,

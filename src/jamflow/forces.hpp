@@ -9,7 +9,7 @@
 // possible contact) and is branch-free over the neighbours:
 // non-touching pairs are masked, not skipped. The full list visits every pair twice and each particle sums
 // its force in list order: race-free under OpenMP and bit-identical for any thread count. Reductions use
-// fixed blocks.
+// fixed blocks of kForceBlockParticles; threads take contiguous ranges of blocks (work_split.hpp).
 #pragma once
 
 #include <array>
@@ -19,6 +19,7 @@
 #include "jamflow/contact.hpp"
 #include "jamflow/neighbor_list.hpp"
 #include "jamflow/particles.hpp"
+#include "jamflow/work_split.hpp"
 
 namespace jamflow {
 
@@ -31,6 +32,10 @@ struct ContactMeasures {
   double max_overlap = 0.0;
   ContactMeasures& operator+=(const ContactMeasures& o);
 };
+
+// The kernel's unit of work and of measure reduction.
+inline constexpr std::size_t kForceBlockParticles = 1024;
+inline std::size_t forceBlocks(std::size_t n) { return (n + kForceBlockParticles - 1) / kForceBlockParticles; }
 
 // Velocities passed separately: the integrator evaluates forces with predicted velocities.
 struct VelocityView {
@@ -45,8 +50,10 @@ ContactMeasures computeForces(Particles& p, VelocityView v, const NeighborList& 
 
 // Fast path on a packed state, as the integrator uses it. Writes f*; with `kick_dt` > 0 also applies the
 // closing half kick v += kick_dt F / M to p.vx, p.vy, p.vz right after each particle's force is final.
+// With a split (units = forceBlocks(n)), threads take its shares of the blocks and add their times to it.
 ContactMeasures computeForcesPacked(const std::vector<KernelParticle>& packed, Particles& p, const NeighborList& list,
-                                    const LeesEdwardsBox& box, const HookeDashpot& law, bool measure, double kick_dt);
+                                    const LeesEdwardsBox& box, const HookeDashpot& law, bool measure, double kick_dt,
+                                    WorkSplit* split = nullptr);
 
 // Reference path: every pair i<j, minimum image, same law. Writes f* into the given arrays.
 ContactMeasures referenceForces(const Particles& p, VelocityView v, const LeesEdwardsBox& box, const HookeDashpot& law,

@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <random>
 
+#include <omp.h>
+
 #include "jamflow/errors.hpp"
 
 namespace jamflow {
@@ -263,11 +265,19 @@ System::DriftMaxima System::drift(double dt) {
   const double inv_m = 1.0 / p_.mass;
   const std::size_t nvec = n / L::W;
   double max_disp2 = 0.0, max_step2 = 0.0;
+  const std::size_t nblocks = forceBlocks(n);
+  constexpr std::size_t kBlockVectors = kForceBlockParticles / L::W;
 #pragma omp parallel reduction(max : max_disp2, max_step2)
   {
     L::V local = L::zero(), local_step = L::zero();
-#pragma omp for schedule(static) nowait
-    for (std::size_t c = 0; c < nvec; ++c) driftLanes<L, Sllod>(a, c * L::W, box_, dt, inv_m, local, local_step);
+    // The same blocks as the force kernel's share of this thread (work_split.hpp).
+    const int thread = omp_get_thread_num();
+    const double start = omp_get_wtime();
+    const auto [first_block, end_block] = split_.range(nblocks, thread, omp_get_num_threads());
+    const std::size_t c_end = std::min(nvec, end_block * kBlockVectors);
+    for (std::size_t c = std::min(nvec, first_block * kBlockVectors); c < c_end; ++c)
+      driftLanes<L, Sllod>(a, c * L::W, box_, dt, inv_m, local, local_step);
+    split_.addTime(thread, omp_get_wtime() - start);
     max_disp2 = std::max(max_disp2, L::maxLane(local));
     max_step2 = std::max(max_step2, L::maxLane(local_step));
   }
@@ -292,6 +302,8 @@ void System::closingSllodKick(double half_dt) {
 
 ContactMeasures System::step(bool measure) {
   const double half = 0.5 * dt_;
+  if (split_.units() != forceBlocks(p_.size()) || split_.threads() != omp_get_max_threads())
+    split_.reset(forceBlocks(p_.size()), omp_get_max_threads());
   box_.advance(dt_);
   const DriftMaxima moved = sllod_ ? drift<true>(dt_) : drift<false>(dt_);
   list_.addTravel(std::sqrt(moved.step_sq));
@@ -300,7 +312,8 @@ ContactMeasures System::step(bool measure) {
     packState(half);
   }
   if (list_.needsNearPartition(box_)) partitionNear();  // packed_ holds the positions at t + dt
-  const ContactMeasures m = computeForcesPacked(packed_, p_, list_, box_, law_, measure, half);
+  const ContactMeasures m = computeForcesPacked(packed_, p_, list_, box_, law_, measure, half, &split_);
+  split_.rebalance();
   if (sllod_) closingSllodKick(half);
   ++step_;
   return m;

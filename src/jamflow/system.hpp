@@ -11,7 +11,8 @@
 //   ṙ = c + u_s(y) e_x,  ċ = F/M − γ̇ c_y e_x   (the coupling term from the box, kicked with the force),
 //   and a boundary crossing shifts x only. The kernel always sees lab-frame predicted velocities.
 // One step is two passes over the particles: drift (+ prediction, packed for the kernel) and the force
-// kernel (+ the closing half kick, fused); a neighbour-list rebuild, when due, sits between them.
+// kernel (+ the closing half kick, fused); a neighbour-list rebuild, when due, sits between them. Both passes
+// split the particles into the same per-thread block ranges, re-balanced each step from their timings.
 #pragma once
 
 #include <cstdint>
@@ -23,6 +24,7 @@
 #include "jamflow/forces.hpp"
 #include "jamflow/neighbor_list.hpp"
 #include "jamflow/particles.hpp"
+#include "jamflow/work_split.hpp"
 
 namespace jamflow {
 
@@ -89,6 +91,7 @@ class System {
   bool sllod_ = false;
   void packState(double half_dt);  // refresh packed_ from the state: positions and ṽ = v + half_dt F / M
   std::vector<KernelParticle> packed_;  // the force kernel's view of the state (positions, radius, ṽ)
+  WorkSplit split_;                     // the threads' shares of the drift and the kernel, re-balanced per step
 };
 
 }  // namespace jamflow
