@@ -74,111 +74,111 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
 
 #pragma omp parallel
   {
-  const int thread = omp_get_thread_num();
-  const double start = split ? omp_get_wtime() : 0.0;
-  const auto [first_block, end_block] = split ? split->range(nblocks, thread, omp_get_num_threads())
-                                              : WorkSplit::even(nblocks, thread, omp_get_num_threads());
-  for (std::size_t b = first_block; b < end_block; ++b) {
-    // Measure accumulators (per lane): 6 elastic, 6 dashpot, energy, dissipation, contacts, max overlap.
-    V acc[16];
-    if constexpr (Measure)
-      for (auto& a : acc) a = zero;
-    const std::size_t gend = std::min(ngroups, (b + 1) * kBlockGroups);
-    for (std::size_t g = b * kBlockGroups; g < gend; ++g) {
-      const std::size_t i0 = g * W;
-      std::uint32_t self[W];
-      for (unsigned l = 0; l < W; ++l)
-        self[l] = NeighborList::kRecordStride * static_cast<std::uint32_t>(std::min(i0 + l, n - 1));
-      const typename S::Records me = S::gather(P, self);
-      // Far from every face, listed partners need no minimum image (the result would be bit-identical).
-      const bool interior = box.interiorLanes<S>(me.x, me.y, me.z, margin);
-      // Only the near prefix of each lane's row: every contact is in it (neighbor_list.hpp).
-      const std::uint32_t* __restrict counts = list.laneNearCounts(g);
-      const std::uint32_t* __restrict column = list.groupOffsets(g);
-      const std::uint32_t depth = list.groupNearDepth(g);
-      V ax = zero, ay = zero, az = zero;
-      for (std::uint32_t kk = 0; kk < depth; ++kk, column += W) {
-        const typename S::Records o = S::gather(P, column);
-        V dx = S::sub(me.x, o.x), dy = S::sub(me.y, o.y), dz = S::sub(me.z, o.z);
-        V dvx = S::sub(me.vx, o.vx);
-        const V dvy = S::sub(me.vy, o.vy), dvz = S::sub(me.vz, o.vz);
-        if (!interior) box.minImageLanes<S>(dx, dy, dz, dvx);
-        const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
-        const V dist = S::add(me.radius, o.radius);
-        const M touching = S::both(S::lanesBelowCount(kk, counts), S::less(r2, S::mul(dist, dist)));
-        if (!S::any(touching)) continue;
-        // 1/r is zeroed in lanes that do not touch (padding lanes have r = 0), so the measures below are
-        // finite and zero there; the force is masked again so that a non-finite neighbour (a blown-up state)
-        // cannot spread into the forces of particles it does not touch.
-        const V inv_r = S::orZero(touching, S::rsqrt(r2));
-        const V r = S::mul(r2, inv_r);
-        const V h = S::sub(dist, r);
-        const V vn = S::mul(S::add(S::add(S::mul(dx, dvx), S::mul(dy, dvy)), S::mul(dz, dvz)), inv_r);
-        V f = S::sub(S::mul(k, h), S::mul(zeta, vn));
-        if (clip) f = S::max(f, zero);
-        const V scale = S::orZero(touching, S::mul(f, inv_r));  // F_ij = f n = (f / r) r_ij
-        ax = S::add(ax, S::mul(scale, dx));
-        ay = S::add(ay, S::mul(scale, dy));
-        az = S::add(az, S::mul(scale, dz));
-        if constexpr (Measure) {
-          // Weight 1/2 per visit (each pair is visited from both sides).
-          const V w = S::orZero(touching, half);
-          const V fe = S::mul(S::mul(k, h), w);
-          const V fdash = S::sub(f, S::mul(k, h));
-          const V fd = S::mul(fdash, w);
-          const V nx = S::mul(dx, inv_r), ny = S::mul(dy, inv_r), nz = S::mul(dz, inv_r);
-          const V rn[6] = {S::mul(dx, nx), S::mul(dy, ny), S::mul(dz, nz),
-                           S::mul(dx, ny), S::mul(dx, nz), S::mul(dy, nz)};
-          for (int a = 0; a < 6; ++a) {
-            acc[a] = S::add(acc[a], S::mul(rn[a], fe));
-            acc[6 + a] = S::add(acc[6 + a], S::mul(rn[a], fd));
+    const int thread = omp_get_thread_num();
+    const double start = split ? omp_get_wtime() : 0.0;
+    const auto [first_block, end_block] = split ? split->range(nblocks, thread, omp_get_num_threads())
+                                                : WorkSplit::even(nblocks, thread, omp_get_num_threads());
+    for (std::size_t b = first_block; b < end_block; ++b) {
+      // Measure accumulators (per lane): 6 elastic, 6 dashpot, energy, dissipation, contacts, max overlap.
+      V acc[16];
+      if constexpr (Measure)
+        for (auto& a : acc) a = zero;
+      const std::size_t gend = std::min(ngroups, (b + 1) * kBlockGroups);
+      for (std::size_t g = b * kBlockGroups; g < gend; ++g) {
+        const std::size_t i0 = g * W;
+        std::uint32_t self[W];
+        for (unsigned l = 0; l < W; ++l)
+          self[l] = NeighborList::kRecordStride * static_cast<std::uint32_t>(std::min(i0 + l, n - 1));
+        const typename S::Records me = S::gather(P, self);
+        // Far from every face, listed partners need no minimum image (the result would be bit-identical).
+        const bool interior = box.interiorLanes<S>(me.x, me.y, me.z, margin);
+        // Only the near prefix of each lane's row: every contact is in it (neighbor_list.hpp).
+        const std::uint32_t* __restrict counts = list.laneNearCounts(g);
+        const std::uint32_t* __restrict column = list.groupOffsets(g);
+        const std::uint32_t depth = list.groupNearDepth(g);
+        V ax = zero, ay = zero, az = zero;
+        for (std::uint32_t kk = 0; kk < depth; ++kk, column += W) {
+          const typename S::Records o = S::gather(P, column);
+          V dx = S::sub(me.x, o.x), dy = S::sub(me.y, o.y), dz = S::sub(me.z, o.z);
+          V dvx = S::sub(me.vx, o.vx);
+          const V dvy = S::sub(me.vy, o.vy), dvz = S::sub(me.vz, o.vz);
+          if (!interior) box.minImageLanes<S>(dx, dy, dz, dvx);
+          const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
+          const V dist = S::add(me.radius, o.radius);
+          const M touching = S::both(S::lanesBelowCount(kk, counts), S::less(r2, S::mul(dist, dist)));
+          if (!S::any(touching)) continue;
+          // 1/r is zeroed in lanes that do not touch (padding lanes have r = 0), so the measures below are
+          // finite and zero there; the force is masked again so that a non-finite neighbour (a blown-up state)
+          // cannot spread into the forces of particles it does not touch.
+          const V inv_r = S::orZero(touching, S::rsqrt(r2));
+          const V r = S::mul(r2, inv_r);
+          const V h = S::sub(dist, r);
+          const V vn = S::mul(S::add(S::add(S::mul(dx, dvx), S::mul(dy, dvy)), S::mul(dz, dvz)), inv_r);
+          V f = S::sub(S::mul(k, h), S::mul(zeta, vn));
+          if (clip) f = S::max(f, zero);
+          const V scale = S::orZero(touching, S::mul(f, inv_r));  // F_ij = f n = (f / r) r_ij
+          ax = S::add(ax, S::mul(scale, dx));
+          ay = S::add(ay, S::mul(scale, dy));
+          az = S::add(az, S::mul(scale, dz));
+          if constexpr (Measure) {
+            // Weight 1/2 per visit (each pair is visited from both sides).
+            const V w = S::orZero(touching, half);
+            const V fe = S::mul(S::mul(k, h), w);
+            const V fdash = S::sub(f, S::mul(k, h));
+            const V fd = S::mul(fdash, w);
+            const V nx = S::mul(dx, inv_r), ny = S::mul(dy, inv_r), nz = S::mul(dz, inv_r);
+            const V rn[6] = {S::mul(dx, nx), S::mul(dy, ny), S::mul(dz, nz),
+                             S::mul(dx, ny), S::mul(dx, nz), S::mul(dy, nz)};
+            for (int a = 0; a < 6; ++a) {
+              acc[a] = S::add(acc[a], S::mul(rn[a], fe));
+              acc[6 + a] = S::add(acc[6 + a], S::mul(rn[a], fd));
+            }
+            acc[12] = S::add(acc[12], S::mul(S::mul(half, S::mul(k, S::mul(h, h))), w));
+            acc[13] = S::sub(acc[13], S::mul(S::mul(fdash, vn), w));
+            acc[14] = S::add(acc[14], w);
+            acc[15] = S::max(acc[15], S::orZero(touching, h));
           }
-          acc[12] = S::add(acc[12], S::mul(S::mul(half, S::mul(k, S::mul(h, h))), w));
-          acc[13] = S::sub(acc[13], S::mul(S::mul(fdash, vn), w));
-          acc[14] = S::add(acc[14], w);
-          acc[15] = S::max(acc[15], S::orZero(touching, h));
         }
-      }
-      if (i0 + W <= n) {
-        S::storeu(fx + i0, ax);
-        S::storeu(fy + i0, ay);
-        S::storeu(fz + i0, az);
-        if constexpr (Kick) {
-          S::storeu(vx + i0, S::add(S::loadu(vx + i0), S::mul(kick_v, ax)));
-          S::storeu(vy + i0, S::add(S::loadu(vy + i0), S::mul(kick_v, ay)));
-          S::storeu(vz + i0, S::add(S::loadu(vz + i0), S::mul(kick_v, az)));
-        }
-      } else {  // the last, partial group
-        alignas(64) double t[3][W];
-        S::storeu(t[0], ax);
-        S::storeu(t[1], ay);
-        S::storeu(t[2], az);
-        for (std::size_t i = i0; i < n; ++i) {
-          fx[i] = t[0][i - i0];
-          fy[i] = t[1][i - i0];
-          fz[i] = t[2][i - i0];
+        if (i0 + W <= n) {
+          S::storeu(fx + i0, ax);
+          S::storeu(fy + i0, ay);
+          S::storeu(fz + i0, az);
           if constexpr (Kick) {
-            vx[i] += kick * fx[i];
-            vy[i] += kick * fy[i];
-            vz[i] += kick * fz[i];
+            S::storeu(vx + i0, S::add(S::loadu(vx + i0), S::mul(kick_v, ax)));
+            S::storeu(vy + i0, S::add(S::loadu(vy + i0), S::mul(kick_v, ay)));
+            S::storeu(vz + i0, S::add(S::loadu(vz + i0), S::mul(kick_v, az)));
+          }
+        } else {  // the last, partial group
+          alignas(64) double t[3][W];
+          S::storeu(t[0], ax);
+          S::storeu(t[1], ay);
+          S::storeu(t[2], az);
+          for (std::size_t i = i0; i < n; ++i) {
+            fx[i] = t[0][i - i0];
+            fy[i] = t[1][i - i0];
+            fz[i] = t[2][i - i0];
+            if constexpr (Kick) {
+              vx[i] += kick * fx[i];
+              vy[i] += kick * fy[i];
+              vz[i] += kick * fz[i];
+            }
           }
         }
       }
-    }
-    if constexpr (Measure) {
-      ContactMeasures local;
-      for (int a = 0; a < 6; ++a) {
-        local.elastic[a] = S::sum(acc[a]);
-        local.dashpot[a] = S::sum(acc[6 + a]);
+      if constexpr (Measure) {
+        ContactMeasures local;
+        for (int a = 0; a < 6; ++a) {
+          local.elastic[a] = S::sum(acc[a]);
+          local.dashpot[a] = S::sum(acc[6 + a]);
+        }
+        local.elastic_energy = S::sum(acc[12]);
+        local.dissipation = S::sum(acc[13]);
+        local.contacts = S::sum(acc[14]);
+        local.max_overlap = S::maxLane(acc[15]);
+        measures[b] = local;
       }
-      local.elastic_energy = S::sum(acc[12]);
-      local.dissipation = S::sum(acc[13]);
-      local.contacts = S::sum(acc[14]);
-      local.max_overlap = S::maxLane(acc[15]);
-      measures[b] = local;
     }
-  }
-  if (split) split->addTime(thread, omp_get_wtime() - start);
+    if (split) split->addTime(thread, omp_get_wtime() - start);
   }
   ContactMeasures total;
   if constexpr (Measure)

@@ -33,10 +33,6 @@ struct ContactMeasures {
   ContactMeasures& operator+=(const ContactMeasures& o);
 };
 
-// The kernel's unit of work and of measure reduction.
-inline constexpr std::size_t kForceBlockParticles = 1024;
-inline std::size_t forceBlocks(std::size_t n) { return (n + kForceBlockParticles - 1) / kForceBlockParticles; }
-
 // Velocities passed separately: the integrator evaluates forces with predicted velocities.
 struct VelocityView {
   const double* vx;

@@ -320,7 +320,7 @@ bool NeighborList::needsNearPartition(const LeesEdwardsBox& box) const {
   return 2.0 * near_filter_.travel + std::abs(box.strain() - near_filter_.strain) * listRadius() > nearSkin();
 }
 
-void NeighborList::partitionNear(const KernelParticle* P, const LeesEdwardsBox& box) {
+void NeighborList::partitionNear(const KernelParticle* P, const LeesEdwardsBox& box, const WorkSplit* split) {
   if (near_valid_ && near_filter_.steps_since_partition < kMinPartitionSteps) {  // too frequent to pay
     useWholeRows();
     near_filter_.off = true;
@@ -331,37 +331,45 @@ void NeighborList::partitionNear(const KernelParticle* P, const LeesEdwardsBox& 
   using V = S::V;
   const std::size_t ngroups = group_depth_.size();
   const V r_near_sq = S::set1(nearRadius() * nearRadius());
-#pragma omp parallel for schedule(static)
-  for (std::size_t g = 0; g < ngroups; ++g) {
-    std::uint32_t* column = group_columns_[g];
-    const std::uint32_t depth = group_depth_[g];
-    const std::uint32_t* counts = lane_count_.data() + g * kLanes;
-    std::uint32_t self[kLanes];
-    for (unsigned l = 0; l < kLanes; ++l)
-      self[l] = kRecordStride * static_cast<std::uint32_t>(std::min(g * kLanes + l, n_ - 1));
-    const typename S::Records me = S::gather(P, self);
-    std::uint8_t near_bits[kMaxNeighbors];
-    for (std::uint32_t k = 0; k < depth; ++k) {
-      const typename S::Records o = S::gather(P, column + k * kLanes);
-      V dx = S::sub(me.x, o.x), dy = S::sub(me.y, o.y), dz = S::sub(me.z, o.z), unused = S::zero();
-      box.minImageLanes<S>(dx, dy, dz, unused);
-      const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
-      near_bits[k] = static_cast<std::uint8_t>(S::bits(S::both(S::lanesBelowCount(k, counts), S::less(r2, r_near_sq))));
-    }
-    for (unsigned l = 0; l < kLanes; ++l) {
-      std::uint32_t far[kMaxNeighbors];
-      std::uint32_t nn = 0, nf = 0;
-      for (std::uint32_t k = 0; k < counts[l]; ++k) {
-        const std::uint32_t e = column[k * kLanes + l];
-        if ((near_bits[k] >> l) & 1u)
-          column[(nn++) * kLanes + l] = e;  // nn ≤ k: never overwrites an entry not yet read
-        else
-          far[nf++] = e;
+  constexpr std::size_t kBlockGroups = kForceBlockParticles / kLanes;
+  const std::size_t nblocks = forceBlocks(n_);
+#pragma omp parallel
+  {
+    const int thread = omp_get_thread_num(), nthreads = omp_get_num_threads();
+    const auto [first_block, end_block] =
+        split ? split->range(nblocks, thread, nthreads) : WorkSplit::even(nblocks, thread, nthreads);
+    const std::size_t g_end = std::min(ngroups, end_block * kBlockGroups);
+    for (std::size_t g = first_block * kBlockGroups; g < g_end; ++g) {
+      std::uint32_t* column = group_columns_[g];
+      const std::uint32_t depth = group_depth_[g];
+      const std::uint32_t* counts = lane_count_.data() + g * kLanes;
+      std::uint32_t self[kLanes];
+      for (unsigned l = 0; l < kLanes; ++l)
+        self[l] = kRecordStride * static_cast<std::uint32_t>(std::min(g * kLanes + l, n_ - 1));
+      const typename S::Records me = S::gather(P, self);
+      std::uint8_t near_bits[kMaxNeighbors];
+      for (std::uint32_t k = 0; k < depth; ++k) {
+        const typename S::Records o = S::gather(P, column + k * kLanes);
+        V dx = S::sub(me.x, o.x), dy = S::sub(me.y, o.y), dz = S::sub(me.z, o.z), unused = S::zero();
+        box.minImageLanes<S>(dx, dy, dz, unused);
+        const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
+        near_bits[k] = static_cast<std::uint8_t>(S::bits(S::both(S::lanesBelowCount(k, counts), S::less(r2, r_near_sq))));
       }
-      for (std::uint32_t f = 0; f < nf; ++f) column[(nn + f) * kLanes + l] = far[f];
-      lane_near_[g * kLanes + l] = nn;
+      for (unsigned l = 0; l < kLanes; ++l) {
+        std::uint32_t far[kMaxNeighbors];
+        std::uint32_t nn = 0, nf = 0;
+        for (std::uint32_t k = 0; k < counts[l]; ++k) {
+          const std::uint32_t e = column[k * kLanes + l];
+          if ((near_bits[k] >> l) & 1u)
+            column[(nn++) * kLanes + l] = e;  // nn ≤ k: never overwrites an entry not yet read
+          else
+            far[nf++] = e;
+        }
+        for (std::uint32_t f = 0; f < nf; ++f) column[(nn + f) * kLanes + l] = far[f];
+        lane_near_[g * kLanes + l] = nn;
+      }
+      group_near_depth_[g] = groupDepthOf(lane_near_.data() + g * kLanes);
     }
-    group_near_depth_[g] = groupDepthOf(lane_near_.data() + g * kLanes);
   }
   near_filter_ = NearFilter{0.0, box.strain(), 0, false};
   near_valid_ = true;

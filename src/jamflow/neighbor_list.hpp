@@ -31,6 +31,7 @@
 #include "jamflow/box.hpp"
 #include "jamflow/particles.hpp"
 #include "jamflow/simd.hpp"
+#include "jamflow/work_split.hpp"
 
 namespace jamflow {
 
@@ -80,7 +81,8 @@ class NeighborList {
   static constexpr std::uint64_t kMinPartitionSteps = 8;
   bool needsNearPartition(const LeesEdwardsBox& box) const;
   // Reorders each lane's entries (stable: near ones first) from the packed positions P; resets the travel.
-  void partitionNear(const KernelParticle* P, const LeesEdwardsBox& box);
+  // With a split, each thread takes its blocks' groups (the ones its drift packed).
+  void partitionNear(const KernelParticle* P, const LeesEdwardsBox& box, const WorkSplit* split = nullptr);
   std::size_t builds() const { return builds_; }
   double buildStrain() const { return build_strain_; }
 

@@ -290,7 +290,7 @@ System::DriftMaxima System::drift(double dt) {
   return {max_disp2, max_step2};
 }
 
-void System::partitionNear() { list_.partitionNear(packed_.data(), box_); }
+void System::partitionNear() { list_.partitionNear(packed_.data(), box_, &split_); }
 
 void System::closingSllodKick(double half_dt) {
   // The kernel's fused kick added (dt/2) F_x/M; SLLOD adds the coupling (dt/2)(−γ̇ c_y(t+dt)), and vy already

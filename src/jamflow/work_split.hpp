@@ -14,6 +14,10 @@
 
 namespace jamflow {
 
+// The unit of work of the step's passes (and of the force kernel's measure reduction): blocks of particles.
+inline constexpr std::size_t kForceBlockParticles = 1024;
+inline std::size_t forceBlocks(std::size_t n) { return (n + kForceBlockParticles - 1) / kForceBlockParticles; }
+
 class WorkSplit {
  public:
   // An even split of `units` over `threads`.
