@@ -71,19 +71,25 @@ class LeesEdwardsBox {
   // Branch-free minimum image on the lanes of a kernel lane type S (simd.hpp: W separations at once; the
   // scalar type gives the one-pair form): the same result as minImage above, also for dvx, with
   // c = +1 / −1 / 0 for a partner imaged from above / below / not at all.
+  // `parts` (imageParts below) limits it to the corrections that can be non-zero; the skipped ones would
+  // change nothing (c = 0, round(d/L) = 0), so every choice of parts that covers the need is bit-identical.
+  static constexpr unsigned kImageX = 1, kImageY = 2, kImageZ = 4, kImageAll = 7;
   template <class S>
-  void minImageLanes(typename S::V& dx, typename S::V& dy, typename S::V& dz, typename S::V& dvx) const {
+  void minImageLanes(typename S::V& dx, typename S::V& dy, typename S::V& dz, typename S::V& dvx,
+                     unsigned parts = kImageAll) const {
     using V = typename S::V;
-    const V one = S::set1(1.0);
-    const V c = S::sub(S::orZero(S::greater(dy, S::set1(0.5 * L_)), one),
-                       S::orZero(S::less(dy, S::set1(-0.5 * L_)), one));
     const V l = S::set1(L_);
     const V inv_l = S::set1(inv_L_);
-    dy = S::sub(dy, S::mul(c, l));
-    dx = S::sub(dx, S::mul(c, S::set1(offset_)));
-    dvx = S::sub(dvx, S::mul(c, S::set1(rate_ * L_)));
-    dx = S::sub(dx, S::mul(l, S::roundNearest(S::mul(dx, inv_l))));
-    dz = S::sub(dz, S::mul(l, S::roundNearest(S::mul(dz, inv_l))));
+    if (parts & kImageY) {
+      const V one = S::set1(1.0);
+      const V c = S::sub(S::orZero(S::greater(dy, S::set1(0.5 * L_)), one),
+                         S::orZero(S::less(dy, S::set1(-0.5 * L_)), one));
+      dy = S::sub(dy, S::mul(c, l));
+      dx = S::sub(dx, S::mul(c, S::set1(offset_)));
+      dvx = S::sub(dvx, S::mul(c, S::set1(rate_ * L_)));
+    }
+    if (parts & kImageX) dx = S::sub(dx, S::mul(l, S::roundNearest(S::mul(dx, inv_l))));
+    if (parts & kImageZ) dz = S::sub(dz, S::mul(l, S::roundNearest(S::mul(dz, inv_l))));
   }
 
   // Lane forms (simd.hpp lane type S) of the streaming velocity, the SLLOD coupling, and the test whether a
@@ -104,14 +110,17 @@ class LeesEdwardsBox {
                      S::either(S::less(z, zero), S::greaterEqual(z, l)));
   }
 
-  // True when every lane's particle is at least `margin` from every face: then for any partner closer than
-  // `margin` the plain difference is already the minimum image (no periodic or Lees–Edwards shift).
+  // The parts of the minimum image that partners closer than `reach` of W particles can need: kImageX / kImageZ
+  // when some particle is within reach of an x / z face, kImageY | kImageX near a y face (the Lees–Edwards
+  // shift moves dx by the offset, which the x image then brings back), 0 when all are interior.
   template <class S>
-  bool interiorLanes(typename S::V x, typename S::V y, typename S::V z, double margin) const {
-    const typename S::V lo = S::set1(margin), hi = S::set1(L_ - margin);
-    return !S::any(S::either(S::either(S::either(S::less(x, lo), S::greater(x, hi)),
-                                       S::either(S::less(y, lo), S::greater(y, hi))),
-                             S::either(S::less(z, lo), S::greater(z, hi))));
+  unsigned imageParts(typename S::V x, typename S::V y, typename S::V z, double reach) const {
+    const typename S::V lo = S::set1(reach), hi = S::set1(L_ - reach);
+    unsigned parts = 0;
+    if (S::any(S::either(S::less(x, lo), S::greater(x, hi)))) parts |= kImageX;
+    if (S::any(S::either(S::less(y, lo), S::greater(y, hi)))) parts |= kImageY | kImageX;
+    if (S::any(S::either(S::less(z, lo), S::greater(z, hi)))) parts |= kImageZ;
+    return parts;
   }
 
   // Bring a particle back into [0,L)^3, applying the Lees–Edwards shift and velocity jump to the lab-frame vx.

@@ -60,8 +60,8 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
   const bool clip = law.clip_attractive;
   const double kick = kick_dt / p.mass;
   const V kick_v = S::set1(kick);
-  // Listed partners stay within r_list + skin of each other until the next build (the rebuild rule).
-  const double margin = list.listRadius() + list.skin();
+  // How far the partners the kernel visits can be (the rebuild and re-partition rules, neighbor_list.hpp).
+  const double reach = list.kernelReach();
 
   // Reductions in fixed blocks of particles, so the measures too are independent of the thread count; each
   // thread takes a contiguous range of blocks (its share of the split, timed for the next re-balance).
@@ -90,8 +90,9 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
         for (unsigned l = 0; l < W; ++l)
           self[l] = NeighborList::kRecordStride * static_cast<std::uint32_t>(std::min(i0 + l, n - 1));
         const typename S::Records me = S::gather(P, self);
-        // Far from every face, listed partners need no minimum image (the result would be bit-identical).
-        const bool interior = box.interiorLanes<S>(me.x, me.y, me.z, margin);
+        // Only the parts of the minimum image that this group's partners can need (none far from every face;
+        // most groups near a face are near one x or z face, where the image is one rounding): bit-identical.
+        const unsigned image = box.imageParts<S>(me.x, me.y, me.z, reach);
         // Only the near prefix of each lane's row: every contact is in it (neighbor_list.hpp).
         const std::uint32_t* __restrict counts = list.laneNearCounts(g);
         const std::uint32_t* __restrict column = list.groupOffsets(g);
@@ -102,7 +103,7 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
           V dx = S::sub(me.x, o.x), dy = S::sub(me.y, o.y), dz = S::sub(me.z, o.z);
           V dvx = S::sub(me.vx, o.vx);
           const V dvy = S::sub(me.vy, o.vy), dvz = S::sub(me.vz, o.vz);
-          if (!interior) box.minImageLanes<S>(dx, dy, dz, dvx);
+          if (image) box.minImageLanes<S>(dx, dy, dz, dvx, image);
           const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
           const V dist = S::add(me.radius, o.radius);
           const M touching = S::both(S::lanesBelowCount(kk, counts), S::less(r2, S::mul(dist, dist)));

@@ -72,6 +72,11 @@ class NeighborList {
   std::uint32_t groupNearDepth(std::size_t g) const { return group_near_depth_[g]; }
   const std::uint32_t* laneNearCounts(std::size_t g) const { return lane_near_.data() + g * kLanes; }
   double nearRadius() const { return range_ + nearSkin(); }
+  // The largest separation of a pair the force kernel visits: near-prefix partners stay closer than
+  // r_near + near_skin between partitions, listed ones closer than r_list + skin between builds.
+  double kernelReach() const {
+    return near_valid_ && !near_filter_.off ? nearRadius() + nearSkin() : listRadius() + skin_;
+  }
   double nearSkin() const { return 0.25 * skin_; }
   // Per step: the largest nonaffine displacement of any particle in the step.
   void addTravel(double max_step_displacement) {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "jamflow/box.hpp"
+#include "jamflow/simd.hpp"
 #include "jamflow/config.hpp"
 #include "jamflow/system.hpp"
 #include "test_util.hpp"
@@ -88,6 +89,65 @@ TEST(LeesEdwardsBox, MinimumImageMatchesBruteForceImageSearch) {
   }
   EXPECT_GT(checked_short, 5000);
   EXPECT_GT(checked_crossing, 1000);
+}
+
+// The partial minimum image the force kernel uses (only the parts imageParts says a particle near the faces
+// needs) gives the same bits as the full one for every partner closer than the reach, and the right
+// separation; each part is needed: dropping one breaks some pairs.
+TEST(LeesEdwardsBox, PartialMinimumImageEqualsFullWithinReach) {
+  using S = simd::Scalar;
+  const double L = 9.1, reach = 1.1;
+  std::mt19937_64 rng(5);
+  int by_part[8] = {};
+  for (double strain : {0.0, 0.21, 0.5, 0.93}) {
+    LeesEdwardsBox box(L, 0.3);
+    box.setStrain(strain);
+    for (int t = 0; t < 20000; ++t) {
+      const double xi = uniform01(rng) * L, yi = uniform01(rng) * L, zi = uniform01(rng) * L;
+      // A partner at separation e (|e| < reach) in the imaged frame, brought into the box by the box itself.
+      double ex, ey, ez;
+      do {
+        ex = (2 * uniform01(rng) - 1) * reach;
+        ey = (2 * uniform01(rng) - 1) * reach;
+        ez = (2 * uniform01(rng) - 1) * reach;
+      } while (ex * ex + ey * ey + ez * ez >= reach * reach);
+      double xj = xi - ex, yj = yi - ey, zj = zi - ez, vxj = 0.0;
+      std::int32_t ix = 0, iy = 0, iz = 0;
+      box.wrap(xj, yj, zj, vxj, ix, iy, iz);
+      const unsigned parts = box.imageParts<S>(xi, yi, zi, reach);
+      ++by_part[parts];
+      double fx = xi - xj, fy = yi - yj, fz = zi - zj, fv = 0.0;
+      box.minImageLanes<S>(fx, fy, fz, fv);
+      double px = xi - xj, py = yi - yj, pz = zi - zj, pv = 0.0;
+      box.minImageLanes<S>(px, py, pz, pv, parts);
+      ASSERT_EQ(px, fx) << "parts " << parts;
+      ASSERT_EQ(py, fy);
+      ASSERT_EQ(pz, fz);
+      ASSERT_EQ(pv, fv);
+      ASSERT_NEAR(px, ex, 1e-12);
+      ASSERT_NEAR(py, ey, 1e-12);
+      ASSERT_NEAR(pz, ez, 1e-12);
+    }
+  }
+  // Interior, near an x face only, near a z face only, near a y face (Lees–Edwards, with the x image).
+  EXPECT_GT(by_part[0], 10000);
+  EXPECT_GT(by_part[LeesEdwardsBox::kImageX], 5000);
+  EXPECT_GT(by_part[LeesEdwardsBox::kImageZ], 5000);
+  EXPECT_GT(by_part[LeesEdwardsBox::kImageX | LeesEdwardsBox::kImageY], 5000);
+  EXPECT_EQ(by_part[LeesEdwardsBox::kImageY], 0) << "the y part never comes without the x part";
+  // Each part is needed somewhere: without it the separation is wrong for a pair across that face.
+  LeesEdwardsBox box(L, 0.3);
+  box.setStrain(0.37);
+  const unsigned all = LeesEdwardsBox::kImageAll;
+  for (unsigned drop : {LeesEdwardsBox::kImageX, LeesEdwardsBox::kImageY, LeesEdwardsBox::kImageZ}) {
+    const double xi = 0.2, yi = drop == LeesEdwardsBox::kImageY ? 0.2 : 4.0, zi = 0.2;
+    double xj = xi - (drop == LeesEdwardsBox::kImageX ? 0.5 : 0.0), yj = yi - 0.5, zj = zi - 0.5, v = 0.0;
+    std::int32_t ix = 0, iy = 0, iz = 0;
+    box.wrap(xj, yj, zj, v, ix, iy, iz);
+    double dx = xi - xj, dy = yi - yj, dz = zi - zj, dv = 0.0;
+    box.minImageLanes<S>(dx, dy, dz, dv, all & ~drop);
+    EXPECT_GT(std::abs(dx) + std::abs(dy) + std::abs(dz), 1.5) << "dropping part " << drop;
+  }
 }
 
 // Two particles on the streaming profile that touch through the y boundary: the lab relative velocity must be
