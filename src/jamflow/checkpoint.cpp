@@ -322,6 +322,7 @@ void readPayload(Reader& r, System& sys, RunState& run) {
       sys.neighborList().restoreNear(near, filter);
     }
   }
+  sys.neighborList().noteRadii(sys.particles());
   run.start_strain = r.pod<double>();
   r.vec(run.samples);
   if (run.samples.size() % ThermoSample::kFields != 0) r.fail("thermo sample block has a wrong length");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include <omp.h>
 
@@ -42,7 +43,7 @@ inline void accumulateMeasures(ContactMeasures& m, double dx, double dy, double 
 
 // One kernel for every lane type S (simd.hpp): W particles i per vector, one neighbour column per iteration.
 // Each lane sums its own particle's pair forces in list order, so results do not depend on the thread count.
-template <class S, bool Measure, bool Kick>
+template <class S, bool Measure, bool Kick, bool Uniform>
 ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, Particles& p, const NeighborList& list,
                             const LeesEdwardsBox& box, const HookeDashpot& law, double kick_dt, WorkSplit* split) {
   using V = typename S::V;
@@ -62,6 +63,10 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
   const V kick_v = S::set1(kick);
   // How far the partners the kernel visits can be (the rebuild and re-partition rules, neighbor_list.hpp).
   const double reach = list.kernelReach();
+  // Uniform: every particle has the same radius (list.uniformContactDistance() > 0), so the contact distance
+  // R_i + R_j is one constant (the same bits as the sum) and the partners' radii are not read.
+  const V contact = S::set1(list.uniformContactDistance());
+  const V contact_sq = S::mul(contact, contact);
 
   // Reductions in fixed blocks of particles, so the measures too are independent of the thread count; each
   // thread takes a contiguous range of blocks (its share of the split, timed for the next re-balance).
@@ -105,8 +110,9 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
           const V dvy = S::sub(me.vy, o.vy), dvz = S::sub(me.vz, o.vz);
           if (image) box.minImageLanes<S>(dx, dy, dz, dvx, image);
           const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
-          const V dist = S::add(me.radius, o.radius);
-          const M touching = S::both(S::lanesBelowCount(kk, counts), S::less(r2, S::mul(dist, dist)));
+          const V dist = Uniform ? contact : S::add(me.radius, o.radius);
+          const M touching =
+              S::both(S::lanesBelowCount(kk, counts), S::less(r2, Uniform ? contact_sq : S::mul(dist, dist)));
           if (!S::any(touching)) continue;
           // 1/r is zeroed in lanes that do not touch (padding lanes have r = 0), so the measures below are
           // finite and zero there; the force is masked again so that a non-finite neighbour (a blown-up state)
@@ -193,11 +199,19 @@ ContactMeasures computeForcesPacked(const std::vector<KernelParticle>& packed, P
                                     const LeesEdwardsBox& box, const HookeDashpot& law, bool measure,
                                     double kick_dt, WorkSplit* split) {
   const std::size_t n = p.size();
-  if (kick_dt > 0.0)
-    return measure ? forceKernel<simd::Lanes, true, true>(packed.data(), n, p, list, box, law, kick_dt, split)
-                   : forceKernel<simd::Lanes, false, true>(packed.data(), n, p, list, box, law, kick_dt, split);
-  return measure ? forceKernel<simd::Lanes, true, false>(packed.data(), n, p, list, box, law, 0.0, split)
-                 : forceKernel<simd::Lanes, false, false>(packed.data(), n, p, list, box, law, 0.0, split);
+  const double kick = kick_dt > 0.0 ? kick_dt : 0.0;
+  auto run = [&](auto measure_tag, auto kick_tag, auto uniform_tag) {
+    return forceKernel<simd::Lanes, decltype(measure_tag)::value, decltype(kick_tag)::value,
+                       decltype(uniform_tag)::value>(packed.data(), n, p, list, box, law, kick, split);
+  };
+  auto by_uniform = [&](auto measure_tag, auto kick_tag) {
+    return list.uniformContactDistance() > 0.0 ? run(measure_tag, kick_tag, std::true_type{})
+                                               : run(measure_tag, kick_tag, std::false_type{});
+  };
+  auto by_kick = [&](auto measure_tag) {
+    return kick_dt > 0.0 ? by_uniform(measure_tag, std::true_type{}) : by_uniform(measure_tag, std::false_type{});
+  };
+  return measure ? by_kick(std::true_type{}) : by_kick(std::false_type{});
 }
 
 ContactMeasures computeForces(Particles& p, VelocityView v, const NeighborList& list, const LeesEdwardsBox& box,

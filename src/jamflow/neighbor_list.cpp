@@ -44,6 +44,7 @@ void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
   cell_of_.resize(n);
   cell_start_.assign(ncells + 1, 0);
   const double inv_w = 1.0 / cell_width_;
+  noteRadii(p);
   for (std::size_t i = 0; i < n; ++i) {
     if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]))
       throw NumericalError(fmt::format("non-finite position of particle {} at a neighbour-list build; likely cause: "
@@ -60,6 +61,11 @@ void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
   cell_items_.assign(n + simd::kKernelLanes, 0);  // padded: the fill reads whole vectors of indices
   order_.assign(cell_start_.begin(), cell_start_.end() - 1);  // running insert positions
   for (std::size_t i = 0; i < n; ++i) cell_items_[order_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+}
+
+void NeighborList::noteRadii(const Particles& p) {
+  const auto [lo, hi] = std::minmax_element(p.radius.begin(), p.radius.end());
+  uniform_contact_ = lo != p.radius.end() && *lo == *hi && *lo > 0.0 ? *lo + *hi : 0.0;
 }
 
 void NeighborList::build(Particles& p, const LeesEdwardsBox& box) {
@@ -269,6 +275,7 @@ void NeighborList::restore(double build_strain, std::uint64_t builds, const std:
                            std::uint32_t stride, const std::function<void(std::uint32_t*, std::size_t)>& read_rows) {
   build_strain_ = build_strain;
   builds_ = builds;
+  uniform_contact_ = 0.0;  // unknown until noteRadii or the next build: the general path (the same bits)
   const std::size_t n = count.size();
   resizeGroups(n);
   std::copy(count.begin(), count.end(), lane_count_.begin());

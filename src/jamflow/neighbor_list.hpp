@@ -41,6 +41,10 @@ class NeighborList {
   NeighborList(double interaction_range, double skin) : range_(interaction_range), skin_(skin) {}
 
   double listRadius() const { return range_ + skin_; }
+  // 2R when every particle has radius R (noted at each build and by noteRadii; 0 otherwise and after a
+  // restore until noted): lets the force kernel use one contact distance, with the same bits.
+  double uniformContactDistance() const { return uniform_contact_; }
+  void noteRadii(const Particles& p);
   double skin() const { return skin_; }
 
   // Sort particles spatially and rebuild the list. Throws NumericalError if a particle has more than
@@ -137,6 +141,7 @@ class NeighborList {
   void pointGroups();  // group_columns_ from group_slab_ / group_start_ (after every slab has its final size)
 
   double range_ = 1.0;
+  double uniform_contact_ = 0.0;
   double skin_ = 0.3;
   double build_strain_ = 0.0;
   std::uint64_t builds_ = 0;

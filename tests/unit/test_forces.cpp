@@ -210,6 +210,35 @@ TEST(Forces, ElasticForceIsMinusGradientOfTotalEnergy) {
 
 // The kernel sums each particle's force in list order and reduces measures over fixed blocks: results must be
 // bit-identical for any thread count (the suite runs with OMP_NUM_THREADS=1; this test forces 1, 2 and 3).
+// Monodisperse: the kernel's one-contact-distance path gives the same bits as the general R_i + R_j path.
+TEST(Forces, UniformRadiusPathEqualsGeneralPath) {
+  Scene s = denseRandom(3000, 0.64, false, 0.1, 0.37, 8);
+  NeighborList nl(1.0, 0.3);
+  nl.buildWithoutSorting(s.p, s.box);
+  ASSERT_EQ(nl.uniformContactDistance(), 1.0);
+  const HookeDashpot law{1.0, 2.0, false};
+  const ContactMeasures uniform = computeForces(s.p, velocities(s.p), nl, s.box, law, true);
+  const std::vector<double> fx = s.p.fx, fy = s.p.fy, fz = s.p.fz;
+  Particles other = s.p;
+  other.radius[0] = 0.51;  // not uniform: the list notes it, the particles used below are unchanged
+  nl.noteRadii(other);
+  ASSERT_EQ(nl.uniformContactDistance(), 0.0);
+  const ContactMeasures general = computeForces(s.p, velocities(s.p), nl, s.box, law, true);
+  ASSERT_GT(uniform.contacts, 2000.0);
+  EXPECT_EQ(0, std::memcmp(fx.data(), s.p.fx.data(), fx.size() * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(fy.data(), s.p.fy.data(), fy.size() * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(fz.data(), s.p.fz.data(), fz.size() * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(&uniform.elastic, &general.elastic, sizeof(uniform.elastic)));
+  EXPECT_EQ(0, std::memcmp(&uniform.dashpot, &general.dashpot, sizeof(uniform.dashpot)));
+  EXPECT_EQ(uniform.elastic_energy, general.elastic_energy);
+  EXPECT_EQ(uniform.dissipation, general.dissipation);
+  // Bidisperse particles are never treated as uniform.
+  Scene b = denseRandom(1000, 0.64, true, 0.1, 0.0, 9);
+  NeighborList nb(1.4, 0.3);
+  nb.buildWithoutSorting(b.p, b.box);
+  EXPECT_EQ(nb.uniformContactDistance(), 0.0);
+}
+
 TEST(Forces, BitIdenticalForAnyThreadCount) {
   Scene s = denseRandom(3500, 0.62, true, 0.05, 0.45, 31);  // 4 blocks of 1024
   NeighborList nl(1.4, 0.3);
