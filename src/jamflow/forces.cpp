@@ -81,8 +81,7 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
   {
     const int thread = omp_get_thread_num();
     const double start = split ? omp_get_wtime() : 0.0;
-    const auto [first_block, end_block] = split ? split->range(nblocks, thread, omp_get_num_threads())
-                                                : WorkSplit::even(nblocks, thread, omp_get_num_threads());
+    const auto [first_block, end_block] = WorkSplit::mine(split, nblocks);
     for (std::size_t b = first_block; b < end_block; ++b) {
       // Measure accumulators (per lane): 6 elastic, 6 dashpot, energy, dissipation, contacts, max overlap.
       V acc[16];

@@ -342,9 +342,7 @@ void NeighborList::partitionNear(const KernelParticle* P, const LeesEdwardsBox& 
   const std::size_t nblocks = forceBlocks(n_);
 #pragma omp parallel
   {
-    const int thread = omp_get_thread_num(), nthreads = omp_get_num_threads();
-    const auto [first_block, end_block] =
-        split ? split->range(nblocks, thread, nthreads) : WorkSplit::even(nblocks, thread, nthreads);
+    const auto [first_block, end_block] = WorkSplit::mine(split, nblocks);
     const std::size_t g_end = std::min(ngroups, end_block * kBlockGroups);
     for (std::size_t g = first_block * kBlockGroups; g < g_end; ++g) {
       std::uint32_t* column = group_columns_[g];

@@ -273,7 +273,7 @@ System::DriftMaxima System::drift(double dt) {
     // The same blocks as the force kernel's share of this thread (work_split.hpp).
     const int thread = omp_get_thread_num();
     const double start = omp_get_wtime();
-    const auto [first_block, end_block] = split_.range(nblocks, thread, omp_get_num_threads());
+    const auto [first_block, end_block] = WorkSplit::mine(&split_, nblocks);
     const std::size_t c_end = std::min(nvec, end_block * kBlockVectors);
     for (std::size_t c = std::min(nvec, first_block * kBlockVectors); c < c_end; ++c)
       driftLanes<L, Sllod>(a, c * L::W, box_, dt, inv_m, local, local_step);
@@ -302,8 +302,7 @@ void System::closingSllodKick(double half_dt) {
 
 ContactMeasures System::step(bool measure) {
   const double half = 0.5 * dt_;
-  if (split_.units() != forceBlocks(p_.size()) || split_.threads() != omp_get_max_threads())
-    split_.reset(forceBlocks(p_.size()), omp_get_max_threads());
+  split_.fit(forceBlocks(p_.size()), omp_get_max_threads());
   box_.advance(dt_);
   const DriftMaxima moved = sllod_ ? drift<true>(dt_) : drift<false>(dt_);
   list_.addTravel(std::sqrt(moved.step_sq));

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <omp.h>
+
 namespace jamflow {
 
 std::pair<std::size_t, std::size_t> WorkSplit::even(std::size_t units, int t, int nthreads) {
@@ -20,6 +22,11 @@ void WorkSplit::reset(std::size_t units, int threads) {
     bounds_[static_cast<std::size_t>(t)] = t == threads ? units : even(units, t, threads).first;
   time_.assign(static_cast<std::size_t>(threads), 0.0);
   speed_.assign(static_cast<std::size_t>(threads), 0.0);
+}
+
+std::pair<std::size_t, std::size_t> WorkSplit::mine(const WorkSplit* split, std::size_t units) {
+  const int t = omp_get_thread_num(), nthreads = omp_get_num_threads();
+  return split ? split->range(units, t, nthreads) : even(units, t, nthreads);
 }
 
 std::pair<std::size_t, std::size_t> WorkSplit::range(std::size_t units, int t, int nthreads) const {

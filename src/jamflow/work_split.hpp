@@ -20,14 +20,19 @@ inline std::size_t forceBlocks(std::size_t n) { return (n + kForceBlockParticles
 
 class WorkSplit {
  public:
-  // An even split of `units` over `threads`.
+  // An even split of `units` over `threads`; fit() resets only when either differs from the current split.
   void reset(std::size_t units, int threads);
+  void fit(std::size_t units, int threads) {
+    if (units != units_ || threads != this->threads()) reset(units, threads);
+  }
   std::size_t units() const { return units_; }
   int threads() const { return static_cast<int>(bounds_.size()) - 1; }
   // Thread t's units [first, second). When the region has a different thread count or unit count than the
   // split (a caller outside the step), an even split is returned.
   std::pair<std::size_t, std::size_t> range(std::size_t units, int t, int nthreads) const;
   static std::pair<std::size_t, std::size_t> even(std::size_t units, int t, int nthreads);
+  // Inside a parallel region: the calling thread's units, from `split` or (null) an even split.
+  static std::pair<std::size_t, std::size_t> mine(const WorkSplit* split, std::size_t units);
   // Inside a region: thread t spent `seconds` on its share this step (accumulates over the step's regions).
   void addTime(int t, double seconds) {
     if (t >= 0 && static_cast<std::size_t>(t) < time_.size()) time_[static_cast<std::size_t>(t)] += seconds;

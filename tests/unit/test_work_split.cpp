@@ -55,6 +55,11 @@ TEST(WorkSplit, MovesWorkToTheFasterThread) {
   s.reset(300, 2);
   feed(s, {2e-6, 1e-6}, 60);
   EXPECT_NEAR(static_cast<double>(share(s, 0)), 100.0, 2.0);
+  s.fit(300, 2);  // same units and threads: the learned split stays
+  EXPECT_NEAR(static_cast<double>(share(s, 0)), 100.0, 2.0);
+  s.fit(300, 3);  // another thread count: even again
+  EXPECT_EQ(share(s, 0), 100u);
+  EXPECT_EQ(s.threads(), 3);
 }
 
 TEST(WorkSplit, NoShareBecomesEmpty) {
