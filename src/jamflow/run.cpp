@@ -245,22 +245,26 @@ int runCommand(const RunOptions& opts) {
     while (sys.stepCount() < total_steps) {
       const std::int64_t next = sys.stepCount() + 1;
       const bool measure = next % thermo_every == 0 || next == total_steps;
+      const bool snapshot_now = snapshot_every > 0 && next % snapshot_every == 0;
+      const bool checkpoint_now = checkpoint_every > 0 && next % checkpoint_every == 0 && next != total_steps;
+      // Only the steps whose state is read complete their closing half kick (system.hpp).
+      const bool observed = measure || snapshot_now || checkpoint_now || analysis.samplesAt(next, next > warmup_steps);
       const auto ts0 = std::chrono::steady_clock::now();
-      const ContactMeasures m = sys.step(measure);
+      const ContactMeasures m = sys.step(measure, observed);
       if (next > warmup_steps) {
         measured_wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - ts0).count();
         ++measured_steps;
       }
       if (measure) sampleNow(m);
       analysis.sample(sys, next > warmup_steps);
-      if (snapshot_every > 0 && next % snapshot_every == 0) {
+      if (snapshot_now) {
         analysis.snapshot(sys, next > warmup_steps);
         traj.writeFrame(sys, static_cast<double>(next) * run_rate_dt);
         state.frames = traj.frames();
       }
-      if (checkpoint_every > 0 && next % checkpoint_every == 0 && next != total_steps)
-        writeCheckpoint(dir, sys, state, thermo, analysis, wall());
+      if (checkpoint_now) writeCheckpoint(dir, sys, state, thermo, analysis, wall());
       if (const int sig = g_signal.load(); sig != 0) {
+        sys.settle();
         writeCheckpoint(dir, sys, state, thermo, analysis, wall());
         if (!opts.quiet)
           std::fprintf(stderr, "\njamflow: caught signal %d at step %lld: checkpoint written; continue with --resume\n",

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <stdexcept>
 
 #include <omp.h>
 
@@ -31,9 +32,11 @@ System::System(const Config& cfg)
   for (std::size_t i = 0; i < p_.size(); ++i)
     p_.radius[i] = 0.5 * ((cfg.dispersity == "bi" && (i % 2 == 1)) ? 1.4 : 1.0);
   packed_.resize(p_.size());
+  packed_stale_ = true;
 }
 
 void System::initialiseRandom(std::uint64_t seed, bool quiet) {
+  settle();
   std::mt19937_64 rng(seed);
   const double L = box_.length();
   for (std::size_t i = 0; i < p_.size(); ++i) {
@@ -48,6 +51,7 @@ void System::initialiseRandom(std::uint64_t seed, bool quiet) {
 }
 
 void System::setUniformShearVelocities() {
+  settle();
   for (std::size_t i = 0; i < p_.size(); ++i) {
     p_.vx[i] = sllod_ ? 0.0 : box_.streamingVelocityX(p_.y[i]);
     p_.vy[i] = 0.0;
@@ -56,6 +60,7 @@ void System::setUniformShearVelocities() {
 }
 
 void System::applyConfig(const Config& cfg) {
+  settle();
   std::vector<double> fluct(p_.size());
   for (std::size_t i = 0; i < p_.size(); ++i) fluct[i] = fluctuationVx(i);
   const double strain = box_.strain();
@@ -152,6 +157,7 @@ void System::rebuildList() {
 }
 
 ContactMeasures System::evaluateForces(bool measure) {
+  settle();
   if (list_.builds() == 0) rebuildList();
   packState(0.0);
   if (list_.needsNearPartition(box_)) partitionNear();
@@ -159,6 +165,7 @@ ContactMeasures System::evaluateForces(bool measure) {
 }
 
 void System::packState(double half_dt) {
+  packed_stale_ = false;
   const std::size_t n = p_.size();
   const double kick = half_dt / p_.mass;
   KernelParticle* __restrict out = packed_.data();
@@ -178,7 +185,7 @@ namespace {
 // Raw views of the arrays the drift reads and writes.
 struct DriftArrays {
   double *x, *y, *z, *vx, *vy, *vz;
-  const double *fx, *fy, *fz, *radius;
+  const double *fx, *fy, *fz;
   double *nax, *nay, *naz, *nlx, *nly, *nlz;
   std::int32_t *imx, *imy, *imz;
   KernelParticle* packed;
@@ -187,20 +194,32 @@ struct DriftArrays {
 // Drift of the W particles starting at i (lane type S; the scalar type does one), equations in system.hpp.
 // Wrapping is rare (a few particles per step cross a face): it is done lane by lane by the box, only in
 // vectors where some particle left the box.
-template <class S, bool Sllod>
+// With KickPending, the previous step's closing half kick comes first: v ← v + kick F, as in the kernel.
+// The positions (and radii) are read from the packed records, which hold the same values as x, y, z; with
+// WritePositions the new positions go to x, y, z as well as to the records.
+template <class S, bool Sllod, bool KickPending, bool WritePositions>
 inline void driftLanes(const DriftArrays& a, std::size_t i, const LeesEdwardsBox& box, double dt, double inv_m,
-                       typename S::V& max_disp2, typename S::V& max_step2) {
+                       double kick, typename S::V& max_disp2, typename S::V& max_step2) {
   using V = typename S::V;
+  std::uint32_t own[S::W];
+  for (unsigned l = 0; l < S::W; ++l) own[l] = NeighborList::kRecordStride * static_cast<std::uint32_t>(i + l);
+  const typename S::Records was = S::gather(a.packed, own);
   const V half = S::set1(0.5 * dt), step = S::set1(dt), im = S::set1(inv_m);
   const V fx = S::loadu(a.fx + i), fy = S::loadu(a.fy + i), fz = S::loadu(a.fz + i);
-  const V vy0 = S::loadu(a.vy + i);
+  V vx0 = S::loadu(a.vx + i), vy0 = S::loadu(a.vy + i), vz0 = S::loadu(a.vz + i);
+  if constexpr (KickPending) {
+    const V kick_v = S::set1(kick);
+    vx0 = S::add(vx0, S::mul(kick_v, fx));
+    vy0 = S::add(vy0, S::mul(kick_v, fy));
+    vz0 = S::add(vz0, S::mul(kick_v, fz));
+  }
   const V ay = S::mul(fy, im), az = S::mul(fz, im);
   V ax = S::mul(fx, im);
   if constexpr (Sllod) ax = S::add(ax, box.sllodAccelerationXLanes<S>(vy0));
-  const V hx = S::add(S::loadu(a.vx + i), S::mul(half, ax));
+  const V hx = S::add(vx0, S::mul(half, ax));
   const V hy = S::add(vy0, S::mul(half, ay));
-  const V hz = S::add(S::loadu(a.vz + i), S::mul(half, az));
-  const V y0 = S::loadu(a.y + i);
+  const V hz = S::add(vz0, S::mul(half, az));
+  const V y0 = was.y;
   const V u_mid = box.streamingVelocityXLanes<S>(S::add(y0, S::mul(half, hy)));
   // Nonaffine displacement over the straight drift: (lab velocity − streaming velocity at mid-step) dt.
   const V ddx = S::mul(Sllod ? hx : S::sub(hx, u_mid), step);
@@ -217,9 +236,9 @@ inline void driftLanes(const DriftArrays& a, std::size_t i, const LeesEdwardsBox
   max_disp2 = S::max(max_disp2, S::add(S::add(S::mul(nlx, nlx), S::mul(nly, nly)), S::mul(nlz, nlz)));
   max_step2 = S::max(max_step2, S::add(S::add(S::mul(ddx, ddx), S::mul(ddy, ddy)), S::mul(ddz, ddz)));
   const V lab_hx = Sllod ? S::add(hx, u_mid) : hx;
-  V px = S::add(S::loadu(a.x + i), S::mul(step, lab_hx));
+  V px = S::add(was.x, S::mul(step, lab_hx));
   V py = S::add(y0, S::mul(step, hy));
-  V pz = S::add(S::loadu(a.z + i), S::mul(step, hz));
+  V pz = S::add(was.z, S::mul(step, hz));
   V wx = hx;
   if (S::any(box.outsideLanes<S>(px, py, pz))) {
     alignas(64) double tx[S::W], ty[S::W], tz[S::W], tv[S::W];
@@ -238,9 +257,11 @@ inline void driftLanes(const DriftArrays& a, std::size_t i, const LeesEdwardsBox
     pz = S::loadu(tz);
     wx = S::loadu(tv);
   }
-  S::storeu(a.x + i, px);
-  S::storeu(a.y + i, py);
-  S::storeu(a.z + i, pz);
+  if constexpr (WritePositions) {
+    S::storeu(a.x + i, px);
+    S::storeu(a.y + i, py);
+    S::storeu(a.z + i, pz);
+  }
   S::storeu(a.vx + i, wx);
   S::storeu(a.vy + i, hy);
   S::storeu(a.vz + i, hz);
@@ -248,21 +269,22 @@ inline void driftLanes(const DriftArrays& a, std::size_t i, const LeesEdwardsBox
   const V pred_x = Sllod ? S::add(S::add(wx, S::mul(half, S::add(S::mul(fx, im), box.sllodAccelerationXLanes<S>(hy)))),
                                   box.streamingVelocityXLanes<S>(py))
                          : S::add(wx, S::mul(half, ax));
-  S::storeRecords(a.packed + i, {px, py, pz, S::loadu(a.radius + i), pred_x, S::add(hy, S::mul(half, ay)),
+  S::storeRecords(a.packed + i, {px, py, pz, was.radius, pred_x, S::add(hy, S::mul(half, ay)),
                                  S::add(hz, S::mul(half, az))});
 }
 
 }  // namespace
 
-template <bool Sllod>
+template <bool Sllod, bool KickPending, bool WritePositions>
 System::DriftMaxima System::drift(double dt) {
   using L = simd::Lanes;
   const std::size_t n = p_.size();
   const DriftArrays a{p_.x.data(),     p_.y.data(),     p_.z.data(),     p_.vx.data(),    p_.vy.data(),
-                      p_.vz.data(),    p_.fx.data(),    p_.fy.data(),    p_.fz.data(),    p_.radius.data(),
+                      p_.vz.data(),    p_.fx.data(),    p_.fy.data(),    p_.fz.data(),
                       p_.dx_na.data(), p_.dy_na.data(), p_.dz_na.data(), p_.dx_nl.data(), p_.dy_nl.data(),
                       p_.dz_nl.data(), p_.ix.data(),    p_.iy.data(),    p_.iz.data(),    packed_.data()};
   const double inv_m = 1.0 / p_.mass;
+  const double kick = 0.5 * dt / p_.mass;  // the kernel's closing kick factor (kick_dt / M)
   const std::size_t nvec = n / L::W;
   double max_disp2 = 0.0, max_step2 = 0.0;
   const std::size_t nblocks = forceBlocks(n);
@@ -276,14 +298,14 @@ System::DriftMaxima System::drift(double dt) {
     const auto [first_block, end_block] = WorkSplit::mine(&split_, nblocks);
     const std::size_t c_end = std::min(nvec, end_block * kBlockVectors);
     for (std::size_t c = std::min(nvec, first_block * kBlockVectors); c < c_end; ++c)
-      driftLanes<L, Sllod>(a, c * L::W, box_, dt, inv_m, local, local_step);
+      driftLanes<L, Sllod, KickPending, WritePositions>(a, c * L::W, box_, dt, inv_m, kick, local, local_step);
     split_.addTime(thread, omp_get_wtime() - start);
     max_disp2 = std::max(max_disp2, L::maxLane(local));
     max_step2 = std::max(max_step2, L::maxLane(local_step));
   }
   for (std::size_t i = nvec * L::W; i < n; ++i) {
     double local = 0.0, local_step = 0.0;
-    driftLanes<simd::Scalar, Sllod>(a, i, box_, dt, inv_m, local, local_step);
+    driftLanes<simd::Scalar, Sllod, KickPending, WritePositions>(a, i, box_, dt, inv_m, kick, local, local_step);
     max_disp2 = std::max(max_disp2, local);
     max_step2 = std::max(max_step2, local_step);
   }
@@ -300,18 +322,69 @@ void System::closingSllodKick(double half_dt) {
   for (std::size_t i = 0; i < n; ++i) p_.vx[i] += half_dt * box_.sllodAccelerationX(p_.vy[i]);
 }
 
-ContactMeasures System::step(bool measure) {
+void System::requireSettled() const {
+  if (!settled())
+    throw std::logic_error("jamflow internal error: the state was read after an unobserved step "
+                           "(step(measure, observed = false) without settle())");
+}
+
+void System::copyPositionsFromPacked() {
+  const std::size_t n = p_.size();
+  const KernelParticle* __restrict in = packed_.data();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    p_.x[i] = in[i].x;
+    p_.y[i] = in[i].y;
+    p_.z[i] = in[i].z;
+  }
+  positions_in_packed_ = false;
+}
+
+void System::settle() {
+  if (positions_in_packed_) copyPositionsFromPacked();
+  if (!kick_pending_) return;
+  // The kernel's fused kick, as a pass of its own: the same expression, so the same bits.
+  using L = simd::Lanes;
+  const std::size_t n = p_.size(), nvec = n / L::W;
+  const double kick = 0.5 * dt_ / p_.mass;
+  double* v[3] = {p_.vx.data(), p_.vy.data(), p_.vz.data()};
+  const double* f[3] = {p_.fx.data(), p_.fy.data(), p_.fz.data()};
+#pragma omp parallel for schedule(static)
+  for (std::size_t c = 0; c < nvec; ++c)
+    for (int d = 0; d < 3; ++d)
+      L::storeu(v[d] + c * L::W, L::add(L::loadu(v[d] + c * L::W), L::mul(L::set1(kick), L::loadu(f[d] + c * L::W))));
+  for (std::size_t i = nvec * L::W; i < n; ++i)
+    for (int d = 0; d < 3; ++d) v[d][i] += kick * f[d][i];
+  kick_pending_ = false;
+}
+
+ContactMeasures System::step(bool measure, bool observed) {
   const double half = 0.5 * dt_;
   split_.fit(forceBlocks(p_.size()), omp_get_max_threads());
   box_.advance(dt_);
-  const DriftMaxima moved = sllod_ ? drift<true>(dt_) : drift<false>(dt_);
+  if (packed_stale_) packState(0.0);  // the drift reads the positions from the records
+  // SLLOD keeps the state settled after every step (its closing kick has the coupling term too).
+  const bool write_positions = observed || sllod_;
+  DriftMaxima moved;
+  if (sllod_)
+    moved = drift<true, false, true>(dt_);
+  else if (kick_pending_)
+    moved = write_positions ? drift<false, true, true>(dt_) : drift<false, true, false>(dt_);
+  else
+    moved = write_positions ? drift<false, false, true>(dt_) : drift<false, false, false>(dt_);
+  kick_pending_ = false;
+  positions_in_packed_ = !write_positions;
   list_.addTravel(std::sqrt(moved.step_sq));
   if (list_.needsRebuild(moved.since_build_sq, box_)) {
+    if (positions_in_packed_) copyPositionsFromPacked();  // the build sorts the arrays
     rebuildList();
     packState(half);
   }
   if (list_.needsNearPartition(box_)) partitionNear();  // packed_ holds the positions at t + dt
-  const ContactMeasures m = computeForcesPacked(packed_, p_, list_, box_, law_, measure, half, &split_);
+  const bool kick_now = write_positions;
+  const ContactMeasures m =
+      computeForcesPacked(packed_, p_, list_, box_, law_, measure, kick_now ? half : 0.0, &split_);
+  kick_pending_ = !kick_now;
   split_.rebalance();
   if (sllod_) closingSllodKick(half);
   ++step_;
@@ -319,6 +392,7 @@ ContactMeasures System::step(bool measure) {
 }
 
 void System::checkHealth(double max_overlap) const {
+  requireSettled();
   for (std::size_t i = 0; i < p_.size(); ++i) {
     const double vals[] = {p_.x[i], p_.y[i], p_.z[i], p_.vx[i], p_.vy[i], p_.vz[i], p_.fx[i], p_.fy[i], p_.fz[i]};
     for (double v : vals) {

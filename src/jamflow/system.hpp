@@ -13,6 +13,15 @@
 // One step is two passes over the particles: drift (+ prediction, packed for the kernel) and the force
 // kernel (+ the closing half kick, fused); a neighbour-list rebuild, when due, sits between them. Both passes
 // split the particles into the same per-thread block ranges, re-balanced each step from their timings.
+// A step nobody observes leaves two things for later, so that neither pass streams arrays it need not:
+//   - its closing half kick: the next drift applies it first, with the same arithmetic (v ← v + (dt/2) F/M,
+//     then v½ = v + (dt/2) F/M), so the kernel does not read and write the velocities;
+//   - the positions: the drift reads and writes them in the kernel's packed records only, and the arrays
+//     x, y, z are brought up to date when needed (observed steps, list builds, settle()).
+// The results are the same bits either way. The state is readable (particles(), fluctuationVx, checkHealth)
+// only when settled: step(measure, observed = true) or settle() make it so; reading it otherwise throws
+// std::logic_error. The non-const particles() also marks the packed records stale (the caller may change
+// the state); the next step re-packs them.
 #pragma once
 
 #include <cstdint>
@@ -41,13 +50,24 @@ class System {
   // contact law, dt and skin change in place; fluctuation velocities and the Lees–Edwards offset are kept.
   void applyConfig(const Config& cfg);
 
-  // One step. With `measure`, the force evaluation also returns the contact measures.
-  ContactMeasures step(bool measure);
+  // One step. With `measure`, the force evaluation also returns the contact measures. Without `observed`
+  // the closing half kick is left pending (see above): call it so on the steps whose state is read.
+  ContactMeasures step(bool measure, bool observed = true);
+  // Applies a pending closing half kick and brings x, y, z up to date (nothing when already settled).
+  void settle();
+  bool settled() const { return !kick_pending_ && !positions_in_packed_; }
   // Force evaluation at the current state (start of a run / after restoring without stored forces).
   ContactMeasures evaluateForces(bool measure);
 
-  Particles& particles() { return p_; }
-  const Particles& particles() const { return p_; }
+  Particles& particles() {
+    requireSettled();
+    packed_stale_ = true;
+    return p_;
+  }
+  const Particles& particles() const {
+    requireSettled();
+    return p_;
+  }
   LeesEdwardsBox& box() { return box_; }
   const LeesEdwardsBox& box() const { return box_; }
   NeighborList& neighborList() { return list_; }
@@ -62,6 +82,7 @@ class System {
 
   // Fluctuation velocity of particle i.
   double fluctuationVx(std::size_t i) const {
+    requireSettled();
     return sllod_ ? p_.vx[i] : p_.vx[i] - box_.streamingVelocityX(p_.y[i]);
   }
   bool peculiarVelocities() const { return sllod_; }
@@ -75,8 +96,10 @@ class System {
     double since_build_sq;  // max |δr since build|²
     double step_sq;         // max |δr of this step|²
   };
-  template <bool Sllod>
+  template <bool Sllod, bool KickPending, bool WritePositions>
   DriftMaxima drift(double dt);
+  void copyPositionsFromPacked();
+  void requireSettled() const;
   void partitionNear();  // the list's near prefix from packed_ (current positions)
   void closingSllodKick(double half_dt);
   void relaxOverlaps(bool quiet);
@@ -89,6 +112,9 @@ class System {
   double dt_ = 0.02;
   std::int64_t step_ = 0;
   bool sllod_ = false;
+  bool kick_pending_ = false;        // velocities are v½ of the last step; its closing half kick is still due
+  bool positions_in_packed_ = false;  // x, y, z are behind: the packed records hold the positions
+  bool packed_stale_ = false;         // the state may have changed outside: re-pack before the next drift
   void packState(double half_dt);  // refresh packed_ from the state: positions and ṽ = v + half_dt F / M
   std::vector<KernelParticle> packed_;  // the force kernel's view of the state (positions, radius, ṽ)
   WorkSplit split_;                     // the threads' shares of the drift and the kernel, re-balanced per step

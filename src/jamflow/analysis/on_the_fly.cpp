@@ -251,11 +251,16 @@ OnTheFlyAnalysis::OnTheFlyAnalysis(const Config& cfg, const System& sys) : impl_
 
 OnTheFlyAnalysis::~OnTheFlyAnalysis() { delete impl_; }
 
+bool OnTheFlyAnalysis::samplesAt(std::int64_t step, bool measuring) const {
+  const Impl& a = *impl_;
+  return a.enabled && measuring && a.K > 0 && step % a.every == 0;
+}
+
 void OnTheFlyAnalysis::sample(const System& sys, bool measuring) {
   Impl& a = *impl_;
   if (!a.enabled || !measuring || a.K == 0) return;
   a.sample_calls += 1;  // per measured step, so that the module's cost is reported per step
-  if (sys.stepCount() % a.every != 0) return;
+  if (!samplesAt(sys.stepCount(), measuring)) return;
   const auto t0 = std::chrono::steady_clock::now();
   const double c0 = threadCpuSeconds();
   const auto block = static_cast<std::size_t>(a.measured / a.block_len);

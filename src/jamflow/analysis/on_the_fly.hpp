@@ -25,6 +25,8 @@ class OnTheFlyAnalysis {
   OnTheFlyAnalysis& operator=(const OnTheFlyAnalysis&) = delete;
 
   void sample(const System& sys, bool measuring);
+  // Whether sample() at step `step` reads the state (so the step must leave it settled, system.hpp).
+  bool samplesAt(std::int64_t step, bool measuring) const;
   void snapshot(const System& sys, bool measuring);
   std::vector<double> saveState() const;
   void loadState(const std::vector<double>& state);
