@@ -247,8 +247,9 @@ int runCommand(const RunOptions& opts) {
       const bool measure = next % thermo_every == 0 || next == total_steps;
       const bool snapshot_now = snapshot_every > 0 && next % snapshot_every == 0;
       const bool checkpoint_now = checkpoint_every > 0 && next % checkpoint_every == 0 && next != total_steps;
-      // Only the steps whose state is read complete their closing half kick (system.hpp).
-      const bool observed = measure || snapshot_now || checkpoint_now || analysis.samplesAt(next, next > warmup_steps);
+      // Only the steps whose state is read complete their closing half kick (system.hpp); the correlators
+      // read their tracers through System::Reader, which needs no settled state.
+      const bool observed = measure || snapshot_now || checkpoint_now;
       const auto ts0 = std::chrono::steady_clock::now();
       const ContactMeasures m = sys.step(measure, observed);
       if (next > warmup_steps) {

@@ -340,21 +340,28 @@ void System::copyPositionsFromPacked() {
   positions_in_packed_ = false;
 }
 
+System::Reader System::reader() const {
+  Reader r;
+  r.p_ = &p_;
+  r.packed_ = packed_.data();
+  r.kick_ = 0.5 * dt_ / p_.mass;
+  r.kick_pending_ = kick_pending_;
+  r.positions_in_packed_ = positions_in_packed_;
+  return r;
+}
+
 void System::settle() {
   if (positions_in_packed_) copyPositionsFromPacked();
   if (!kick_pending_) return;
-  // The kernel's fused kick, as a pass of its own: the same expression, so the same bits.
-  using L = simd::Lanes;
-  const std::size_t n = p_.size(), nvec = n / L::W;
-  const double kick = 0.5 * dt_ / p_.mass;
-  double* v[3] = {p_.vx.data(), p_.vy.data(), p_.vz.data()};
-  const double* f[3] = {p_.fx.data(), p_.fy.data(), p_.fz.data()};
+  // The kernel's fused kick, as a pass of its own: the same expression (Reader::settledVelocity), the same bits.
+  const Reader r = reader();
+  const std::size_t n = p_.size();
 #pragma omp parallel for schedule(static)
-  for (std::size_t c = 0; c < nvec; ++c)
-    for (int d = 0; d < 3; ++d)
-      L::storeu(v[d] + c * L::W, L::add(L::loadu(v[d] + c * L::W), L::mul(L::set1(kick), L::loadu(f[d] + c * L::W))));
-  for (std::size_t i = nvec * L::W; i < n; ++i)
-    for (int d = 0; d < 3; ++d) v[d][i] += kick * f[d][i];
+  for (std::size_t i = 0; i < n; ++i) {
+    p_.vx[i] = r.settledVelocity(p_.vx[i], p_.fx[i]);
+    p_.vy[i] = r.settledVelocity(p_.vy[i], p_.fy[i]);
+    p_.vz[i] = r.settledVelocity(p_.vz[i], p_.fz[i]);
+  }
   kick_pending_ = false;
 }
 

@@ -53,6 +53,39 @@ class System {
   // One step. With `measure`, the force evaluation also returns the contact measures. Without `observed`
   // the closing half kick is left pending (see above): call it so on the steps whose state is read.
   ContactMeasures step(bool measure, bool observed = true);
+  // Read access to single particles that is valid whether or not the state is settled: each value is the
+  // one settle() would give, bit for bit (test DeferredStep.ReaderGivesTheSettledValues). For readers of a
+  // few particles on steps that are not observed: the on-the-fly correlators' tracers.
+  class Reader {
+   public:
+    double vx(std::size_t i) const { return kick_pending_ ? settledVelocity(p_->vx[i], p_->fx[i]) : p_->vx[i]; }
+    double vy(std::size_t i) const { return kick_pending_ ? settledVelocity(p_->vy[i], p_->fy[i]) : p_->vy[i]; }
+    double vz(std::size_t i) const { return kick_pending_ ? settledVelocity(p_->vz[i], p_->fz[i]) : p_->vz[i]; }
+    double y(std::size_t i) const { return positions_in_packed_ ? packed_[i].y : p_->y[i]; }
+    // Prefetches what vx, vy, vz and y of particle i will read.
+    void prefetchVelocity(std::size_t i) const {
+      for (const auto* a : {&p_->vx, &p_->vy, &p_->vz}) __builtin_prefetch(a->data() + i);
+      if (kick_pending_)
+        for (const auto* a : {&p_->fx, &p_->fy, &p_->fz}) __builtin_prefetch(a->data() + i);
+      __builtin_prefetch(positions_in_packed_ ? &packed_[i].y : p_->y.data() + i);
+    }
+    // Arrays that unobserved steps keep up to date.
+    const std::int64_t* id() const { return p_->id.data(); }
+    const double* dxNonaffine() const { return p_->dx_na.data(); }
+    const double* dyNonaffine() const { return p_->dy_na.data(); }
+    const double* dzNonaffine() const { return p_->dz_na.data(); }
+    std::size_t size() const { return p_->size(); }
+
+   private:
+    friend class System;
+    double settledVelocity(double v, double f) const { return v + kick_ * f; }  // settle()'s expression
+    const Particles* p_ = nullptr;
+    const KernelParticle* packed_ = nullptr;
+    double kick_ = 0.0;
+    bool kick_pending_ = false, positions_in_packed_ = false;
+  };
+  Reader reader() const;
+
   // Applies a pending closing half kick and brings x, y, z up to date (nothing when already settled).
   void settle();
   bool settled() const { return !kick_pending_ && !positions_in_packed_; }

@@ -1,7 +1,8 @@
 // System::step with observed = false: the closing half kick and the position arrays are left for later
 // (system.hpp). Checked here: the same bits as observed steps after settle(), across list rebuilds and
-// boundary crossings, for monodisperse and bidisperse systems; reading an unsettled state throws; a change
-// made through particles() reaches the next step.
+// boundary crossings, for monodisperse and bidisperse systems; System::Reader gives the settled values on
+// an unsettled state; reading an unsettled state otherwise throws; a change made through particles()
+// reaches the next step.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -60,6 +61,34 @@ TEST_P(DeferredStep, SameBitsAsObservedSteps) {
   expectSameState(observed, deferred);
   EXPECT_GE(observed.neighborList().builds() - builds0, 3u) << "the steps should cross list builds";
   EXPECT_EQ(observed.neighborList().builds(), deferred.neighborList().builds());
+}
+
+// System::Reader on an unsettled state gives, bit for bit, what settle() then stores (velocities, y).
+TEST_P(DeferredStep, ReaderGivesTheSettledValues) {
+  System sys(smallConfig(GetParam()));
+  sys.initialiseRandom(11, true);
+  for (int s = 0; s < 30; ++s) sys.step(false, false);
+  ASSERT_FALSE(sys.settled());
+  const System::Reader r = sys.reader();
+  const std::size_t n = r.size();
+  std::vector<double> vx(n), vy(n), vz(n), y(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    vx[i] = r.vx(i);
+    vy[i] = r.vy(i);
+    vz[i] = r.vz(i);
+    y[i] = r.y(i);
+  }
+  sys.settle();
+  const Particles& p = sys.particles();
+  EXPECT_EQ(0, std::memcmp(vx.data(), p.vx.data(), n * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(vy.data(), p.vy.data(), n * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(vz.data(), p.vz.data(), n * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(y.data(), p.y.data(), n * sizeof(double)));
+  const System::Reader settled = sys.reader();  // and on a settled state, the arrays themselves
+  for (std::size_t i = 0; i < n; i += 97) {
+    EXPECT_EQ(settled.vx(i), p.vx[i]);
+    EXPECT_EQ(settled.y(i), p.y[i]);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Dispersity, DeferredStep, ::testing::Values("mono", "bi"));

@@ -116,11 +116,11 @@ struct OnTheFlyAnalysis::Impl {
   std::size_t rslots() const { return rcorr.slots(); }
   std::size_t blocks() const { return vcnt.size() / vslots(); }
 
-  void remap(const Particles& p) {
+  void remap(const System::Reader& p) {
     gather_slot.clear();
     gather_tracer.clear();
     for (std::size_t s = 0; s < p.size(); ++s) {
-      const std::int64_t id = p.id[s];
+      const std::int64_t id = p.id()[s];
       if (id < 0 || static_cast<std::size_t>(id) >= n) throw NumericalError("analysis: particle id out of range");
       const std::int32_t t = tracer_of_id[static_cast<std::size_t>(id)];
       if (t >= 0) {
@@ -134,15 +134,15 @@ struct OnTheFlyAnalysis::Impl {
   // (every tracer's id is checked; both halves read the same slots, so they agree). The tracers are visited
   // in storage order, each touching one cache line per array: prefetched kAhead tracers ahead, since these
   // scattered reads are about half of the module's cost at N = 80000.
+  // Reads through System::Reader, which gives the settled values on unobserved steps too (system.hpp).
   template <bool Velocities, bool CheckIds>
   bool gather(const System& sys) {
-    const Particles& p = sys.particles();
+    const System::Reader p = sys.reader();
     const LeesEdwardsBox& box = sys.box();
     const std::size_t k = gather_slot.size();
     if (k != K) return false;
-    const std::int64_t* id = p.id.data();
-    const double *vx = p.vx.data(), *y = p.y.data(), *vy = p.vy.data(), *vz = p.vz.data();
-    const double *dx = p.dx_na.data(), *dy = p.dy_na.data(), *dz = p.dz_na.data();
+    const std::int64_t* id = p.id();
+    const double *dx = p.dxNonaffine(), *dy = p.dyNonaffine(), *dz = p.dzNonaffine();
     const std::uint32_t* slot = gather_slot.data();
     const std::uint32_t* tracer = gather_tracer.data();
     const std::int64_t* want = tracer_id.data();
@@ -154,7 +154,7 @@ struct OnTheFlyAnalysis::Impl {
         const std::uint32_t f = slot[q + kAhead];
         if constexpr (CheckIds) __builtin_prefetch(id + f);
         if constexpr (Velocities) {
-          for (const double* a : {vx, y, vy, vz}) __builtin_prefetch(a + f);
+          p.prefetchVelocity(f);
         } else {
           for (const double* a : {dx, dy, dz}) __builtin_prefetch(a + f);
         }
@@ -162,9 +162,9 @@ struct OnTheFlyAnalysis::Impl {
       const std::uint32_t s = slot[q], t = tracer[q];
       if (CheckIds && id[s] != want[t]) return false;
       if constexpr (Velocities) {
-        v[t] = static_cast<float>(vx[s] - box.streamingVelocityX(y[s]));
-        v[K + t] = static_cast<float>(vy[s]);
-        v[2 * K + t] = static_cast<float>(vz[s]);
+        v[t] = static_cast<float>(p.vx(s) - box.streamingVelocityX(p.y(s)));
+        v[K + t] = static_cast<float>(p.vy(s));
+        v[2 * K + t] = static_cast<float>(p.vz(s));
       } else {
         r[t] = dx[s];
         r[K + t] = dy[s];
@@ -246,7 +246,7 @@ OnTheFlyAnalysis::OnTheFlyAnalysis(const Config& cfg, const System& sys) : impl_
   a.vbuf.assign(3 * a.K, 0.0f);
   a.rbuf.assign(3 * a.K, 0.0);
   a.hr = HrAccumulator(a.hr_opts.bin, 2.0 * p.maxRadius());
-  if (a.K > 0) a.remap(p);
+  if (a.K > 0) a.remap(sys.reader());
 }
 
 OnTheFlyAnalysis::~OnTheFlyAnalysis() { delete impl_; }
@@ -293,7 +293,7 @@ void OnTheFlyAnalysis::sample(const System& sys, bool measuring) {
   }
   if (ok_v != ok_r) throw NumericalError("analysis: tracer gather inconsistent");  // same slots: cannot happen
   if (!ok_v) {  // the storage order changed (a spatial sort): find the tracers again, then add both
-    a.remap(sys.particles());
+    a.remap(sys.reader());
     if (!a.gatherBoth(sys)) throw NumericalError("analysis: tracer particles missing from the state");
     addVelocities();
     addDisplacements();

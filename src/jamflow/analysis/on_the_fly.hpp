@@ -25,7 +25,7 @@ class OnTheFlyAnalysis {
   OnTheFlyAnalysis& operator=(const OnTheFlyAnalysis&) = delete;
 
   void sample(const System& sys, bool measuring);
-  // Whether sample() at step `step` reads the state (so the step must leave it settled, system.hpp).
+  // Whether sample() at step `step` takes a sample (it reads through System::Reader: no settled state needed).
   bool samplesAt(std::int64_t step, bool measuring) const;
   void snapshot(const System& sys, bool measuring);
   std::vector<double> saveState() const;
