@@ -141,3 +141,29 @@ TEST(StudyConfig, EveryPointIsValidatedUpFront) {
   const std::string t = errorOf("[output]\nthermo_every = 1e-5\n[study]\nrates = [1e-4, 0.1]\nsizes = [500]\n");
   EXPECT_NE(t.find("rate1e-01"), std::string::npos) << t;
 }
+
+TEST(StudyConfig, LowestRatePerSizeAndMainSize) {
+  const StudySpec s = parseStudy(R"(
+[study]
+rates = [1e-1, 1e-2, 1e-3, 1e-4]
+sizes = [8000, 1000]
+lowest_rates = [1e-2, 1e-4]
+main_size = 8000
+)",
+                                 "s.toml");
+  ASSERT_EQ(s.chains.size(), 2u);
+  ASSERT_EQ(s.chains[0].points.size(), 2u);  // N = 8000: 1e-1, 1e-2
+  ASSERT_EQ(s.chains[1].points.size(), 4u);  // N = 1000: all four
+  EXPECT_EQ(s.main_size, 8000);
+  const StudyPoint& small_last = s.points[static_cast<std::size_t>(s.chains[1].points[3])];
+  EXPECT_EQ(small_last.dir, "N1000_seed1/rate1e-04");
+  EXPECT_EQ(small_last.from_dir, "N1000_seed1/rate1e-03");
+  EXPECT_EQ(small_last.position, 3);
+  EXPECT_EQ(s.points[static_cast<std::size_t>(s.chains[1].points[0])].from_dir, "");
+  EXPECT_NE(errorOf("[study]\nrates = [1e-1]\nsizes = [1000, 500]\nlowest_rates = [1e-1]\n").find("one per size"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[study]\nrates = [1e-1]\nsizes = [1000]\nlowest_rates = 1e-0\n").find("has no rate"),
+            std::string::npos);
+  EXPECT_NE(errorOf("[study]\nrates = [1e-1]\nsizes = [1000]\nmain_size = 500\n").find("not one of"),
+            std::string::npos);
+}

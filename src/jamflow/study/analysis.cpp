@@ -386,13 +386,14 @@ StudyAnalysis analyseStudy(const std::string& dir, const StudySpec& spec) {
   std::map<std::int64_t, int> rates_per_size;
   for (const auto& a : aggs)
     if (std::isfinite(a.q.at("S").value)) rates_per_size[a.n]++;
-  std::int64_t main_n = 0;
+  std::int64_t main_n = spec.main_size;
   int best = -1;
-  for (const auto& [n, c] : rates_per_size)
-    if (c > best || (c == best && n > main_n)) {
-      best = c;
-      main_n = n;
-    }
+  if (main_n == 0)
+    for (const auto& [n, c] : rates_per_size)
+      if (c > best || (c == best && n > main_n)) {
+        best = c;
+        main_n = n;
+      }
 
   std::vector<Entry> entries;
   auto fitEntry = [&](const std::string& key, const std::string& quantity, double sign, const std::string& range_key) {

@@ -40,7 +40,8 @@ std::string where(const std::string& origin, const toml::node& n) {
 
 const std::vector<std::string>& studyKeys() {
   static const std::vector<std::string> k = {"rates",          "sizes", "seeds", "strains", "warmup_strains",
-                                             "first_warmup_strain", "snapshot_every", "fit", "fss", "collapse"};
+                                             "first_warmup_strain", "snapshot_every", "lowest_rates", "main_size",
+                                             "fit", "fss", "collapse"};
   return k;
 }
 
@@ -236,6 +237,29 @@ StudySpec parseStudy(const std::string& text, const std::string& origin) {
     if (!(first_warmup >= 0)) throw InputError(fmt::format("{}: study.first_warmup_strain must be >= 0", where(origin, *n)));
   }
 
+  // Per-size lowest rate: a size runs only the rates >= its entry (the cheap small sizes can go further down).
+  std::vector<double> lowest(spec.sizes.size(), 0.0);
+  if (const toml::node* n = st->get("lowest_rates")) {
+    if (n->is_array()) {
+      lowest = numberList(*n, "study.lowest_rates", origin);
+      if (lowest.size() != spec.sizes.size())
+        throw InputError(fmt::format("{}: study.lowest_rates has {} entries but sizes has {} (give one per size, in "
+                                     "the order of sizes, or a single number)",
+                                     where(origin, *n), lowest.size(), spec.sizes.size()));
+    } else {
+      lowest.assign(spec.sizes.size(), number(*n, "study.lowest_rates", origin));
+    }
+    for (double r : lowest)
+      if (!(r > 0)) throw InputError(fmt::format("{}: study.lowest_rates entry {} must be > 0", where(origin, *n), r));
+  }
+  if (const toml::node* n = st->get("main_size")) {
+    if (!n->is_integer())
+      throw InputError(fmt::format("{}: study.main_size must be an integer (one of study.sizes)", where(origin, *n)));
+    spec.main_size = *n->value<std::int64_t>();
+    if (std::find(spec.sizes.begin(), spec.sizes.end(), spec.main_size) == spec.sizes.end())
+      throw InputError(fmt::format("{}: study.main_size = {} is not one of study.sizes", where(origin, *n), spec.main_size));
+  }
+
   // Analysis settings.
   if (const toml::node* n = st->get("fit")) {
     const auto* t = n->as_table();
@@ -298,24 +322,26 @@ StudySpec parseStudy(const std::string& text, const std::string& origin) {
   for (std::size_t i : order) spec.rates.push_back(rates_given[i]);
 
   spec.base_toml = spec.base.toToml();
-  for (const auto n : spec.sizes)
+  for (std::size_t size_index = 0; size_index < spec.sizes.size(); ++size_index)
     for (const auto seed : spec.seeds) {
+      const std::int64_t n = spec.sizes[size_index];
       StudyChain chain;
       chain.n = n;
       chain.seed = seed;
       const std::string chain_dir = fmt::format("N{}_seed{}", n, seed);
       for (std::size_t k = 0; k < order.size(); ++k) {
         const std::size_t i = order[k];
+        if (rates_given[i] < lowest[size_index] * (1 - 1e-9)) continue;
         StudyPoint p;
         p.n = n;
         p.seed = seed;
         p.rate = rates_given[i];
         p.strain = strains[i];
-        p.warmup_strain = k == 0 && std::isfinite(first_warmup) ? first_warmup : warmups[i];
+        p.warmup_strain = chain.points.empty() && std::isfinite(first_warmup) ? first_warmup : warmups[i];
         p.chain = static_cast<int>(spec.chains.size());
-        p.position = static_cast<int>(k);
+        p.position = static_cast<int>(chain.points.size());
         p.dir = chain_dir + "/rate" + rateLabel(p.rate);
-        p.from_dir = k == 0 ? "" : spec.points.back().dir;
+        p.from_dir = chain.points.empty() ? "" : spec.points.back().dir;
         p.overrides = {fmt::format("system.n={}", n), fmt::format("system.seed={}", seed),
                        fmt::format("shear.rate={:.17g}", p.rate), fmt::format("run.warmup_strain={:.17g}", p.warmup_strain),
                        fmt::format("run.strain={:.17g}", p.strain)};
@@ -331,6 +357,9 @@ StudySpec parseStudy(const std::string& text, const std::string& origin) {
         chain.points.push_back(static_cast<int>(spec.points.size()));
         spec.points.push_back(std::move(p));
       }
+      if (chain.points.empty())
+        throw InputError(fmt::format("{}: size {} has no rate at or above its study.lowest_rates entry {}", origin, n,
+                                     lowest[size_index]));
       spec.chains.push_back(std::move(chain));
     }
   return spec;

@@ -11,6 +11,8 @@
 //                                    # packing (default: that rate's warm-up)
 //   snapshot_every = [1, 0.5, 0.2]   # trajectory/H(r)/m_i snapshot interval per rate (strain; number or one
 //                                    # per rate; default output.snapshot_every)
+//   lowest_rates = [1e-4, 1e-5]      # per size (or one number): that size runs only rates >= this (default all)
+//   main_size = 80000                # the size of the rate exponents (default: the size with the most rates)
 //   [study.fit]                      # optional rate windows [lo, hi] of the power-law fits, and their minimum
 //   S = [1e-3, 1e-1]                 #   sub-window (keys S P T tau D xi l_c; min_points)
 //   [study.fss]                      # optional finite-size-scaling search ranges and bootstrap size
@@ -70,6 +72,7 @@ struct StudySpec {
   std::vector<double> rates;  // descending
   std::vector<std::int64_t> sizes;
   std::vector<std::int64_t> seeds;
+  std::int64_t main_size = 0;  // 0: the size with the most rates
   std::map<std::string, FitRange> fit_ranges;  // by quantity: S P T tau D xi l_c
   int fit_min_points = 3;
   double fss_a_lo = -2.0, fss_a_hi = 8.0, fss_b_lo = 0.0, fss_b_hi = 8.0;
