@@ -16,6 +16,7 @@ add_executable(jamflow_unit_tests
   test_checkpoint.cpp
   test_work_split.cpp
   test_system.cpp
+  test_statistics.cpp
 )
 target_link_libraries(jamflow_unit_tests PRIVATE jamflow_core GTest::gtest_main jamflow_warnings)
 target_compile_definitions(jamflow_unit_tests PRIVATE JAMFLOW_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
