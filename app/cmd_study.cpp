@@ -38,6 +38,8 @@ void registerStudy(CLI::App& app, Action& action) {
                 "Print every point with its steps, particle-steps and an estimated wall time; run nothing");
   cmd->add_option("--speed", opts->speed_ns,
                   "With --dry-run: assume this many ns per particle-step instead of measuring");
+  cmd->add_flag("--analyze-only", opts->analyze_only,
+                "Analyse the finished points of an existing DIR (summary.csv, exponents.json, figures); run nothing");
   cmd->add_flag("--no-figures", opts->no_figures, "Do not run scripts/figures.py at the end");
   cmd->add_option("--figures-script", opts->figures_script, "Path of figures.py (default: found next to the build)");
   cmd->add_flag("--quiet", opts->quiet, "No progress output");

@@ -292,38 +292,57 @@ def fig2(study, rows, ex, outdir):
 
 
 def fig3(study, rows, ex, outdir):
+    """The tail of H(r) beyond the packing's shells (r >= 2) on the scale of its OZ fit: r H(r) / A against
+    r / xi collapses onto exp(-r/xi) when the tail is Ornstein-Zernike; inset: xi (real space) and xi_k (S_m(k))."""
     sel, main_n = main_rows(rows, ex)
     fig, ax = plt.subplots(figsize=(5.5, 4.5))
     cs = colors(len(sel))
     drawn = 0
-    by_max = False
     for r, c in zip(sel, cs):
-        xi, _ = scale_of(r, "xi")
+        xi, amp = r.get("xi"), r.get("xi_amp")
         t = read_table(os.path.join(study, r["dir"], "hr.csv"))
-        if xi is None or t is None or "H" not in t:
+        if not (finite(xi) and finite(amp) and xi > 0 and amp > 0) or t is None or "H" not in t:
             continue
         cnt = t.get("pair_count") or [1.0] * len(t["r"])
-        pts = [(ri, hi) for ri, hi, ci in zip(t["r"], t["H"], cnt) if ri > 0 and ci > 0 and finite(hi)]
+        # shells of 0.5 from r = 2, as the fit sees them
+        shells = {}
+        for ri, hi, ci in zip(t["r"], t["H"], cnt):
+            if ri >= 2.0 and ci > 0 and finite(hi):
+                k = int((ri - 2.0) / 0.5)
+                n, d = shells.get(k, (0.0, 0.0))
+                shells[k] = (n + hi * ci, d + ci)
+        pts = [(2.0 + (k + 0.5) * 0.5, n / d) for k, (n, d) in sorted(shells.items()) if d > 0]
+        pts = [(x, y) for x, y in pts if y > 0 and x <= 6 * xi + 2]
         if not pts:
             continue
-        zero = [hi for ri, hi in zip(t["r"], t["H"]) if ri == 0 and finite(hi) and hi > 0]
-        if zero:
-            h0 = zero[0]
-        else:
-            h0 = max(h for _, h in pts)
-            by_max = True
-        if not h0 > 0:
-            continue
-        ax.plot([p[0] / xi for p in pts], [p[1] / h0 for p in pts], "-", color=c, lw=1.2, label=rate_label(r["rate"]))
+        ax.plot([x / xi for x, _ in pts], [x * y / amp for x, y in pts], "o-", ms=2.5, color=c, lw=1.0,
+                label=rate_label(r["rate"]))
         drawn += 1
     ax.set_xlabel(r"$r/\xi$")
-    ax.set_ylabel(r"$H(r)/H_{\max}$" if by_max else r"$H(r)/H(0)$")
+    ax.set_ylabel(r"$r\,H(r)/A$  ($r \geq 2$)")
     if drawn:
-        ax.axhline(0, color="0.7", lw=0.5)
-        ax.legend(fontsize=7, frameon=False, title=RATE, title_fontsize=7, loc="lower right")
-        scale_inset(ax, rows, main_n, ex, "alpha", "xi", r"$\xi$", "-")
+        xs = [0.0, 8.0]
+        ax.plot(xs, [math.exp(-x) for x in xs], "k--", lw=0.8, label=r"$e^{-r/\xi}$")
+        ax.set_yscale("log")
+        ax.set_ylim(1e-4, 2)
+        ax.legend(fontsize=7, frameon=False, title=RATE, title_fontsize=7, loc="lower left")
+        ins = ax.inset_axes([0.62, 0.58, 0.35, 0.37])
+        for key, quantity, marker, label in (("alpha", "xi", "o", r"$\xi$ (H)"), ("alpha_k", "xi_k", "s", r"$\xi_k$")):
+            pts = seed_mean(rows, float(main_n), quantity) if main_n is not None else []
+            if not pts:
+                continue
+            x, y, e = zip(*pts)
+            ins.errorbar(x, y, yerr=e, fmt=marker, ms=3, label=label)
+            fit_line(ins, ex, key, x, label_fmt=lambda v, er: r"$\dot\gamma^{-%s}$" % pm(v, er))
+        ins.set_xscale("log")
+        ins.set_yscale("log")
+        ins.set_xlabel(RATE, fontsize=7, labelpad=1)
+        ins.tick_params(which="both", labelsize=6)
+        ins.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        if ins.get_legend_handles_labels()[0]:
+            ins.legend(fontsize=5, frameon=False)
     else:
-        note(ax, "no H(r) data yet\n(hr.csv and xi come from\nthe on-the-fly dynamics module)")
+        note(ax, "no H(r) tail yet\n(hr.csv, xi and xi_amp come from\nthe on-the-fly dynamics module)")
     ax.set_title(f"N = {int(main_n)}" if main_n else "", fontsize=9, loc="left")
     fig.tight_layout()
     save(fig, outdir, "fig3")

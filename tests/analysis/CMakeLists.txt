@@ -8,6 +8,8 @@ add_executable(jamflow_analysis_tests
   test_hr.cpp
   test_on_the_fly.cpp
   test_analyze_cli.cpp
+  test_order_parameters.cpp
+  test_xi_estimators.cpp
 )
 target_link_libraries(jamflow_analysis_tests PRIVATE jamflow_core GTest::gtest_main jamflow_warnings)
 target_compile_definitions(jamflow_analysis_tests PRIVATE JAMFLOW_BIN="$<TARGET_FILE:jamflow>")

@@ -221,22 +221,28 @@ TEST(PairCorrelation, MobilityDefinition) {
 }
 
 TEST(Heterogeneity, XiEstimatorsOnConstructedTables) {
-  // H = A e^{−r/ξ} beyond contact: the fit returns ξ; H = cos-like crossing at r0 gives xi_zero ≈ r0.
+  // H = A e^{−r/ξ}/r beyond contact (the OZ tail): the fit from r = 2 returns ξ; H = cos-like crossing at r0
+  // gives xi_zero ≈ r0. N (row 0's pair count) is large, so the finite-N offset is negligible.
   HrTable t;
   t.r.push_back(0);
   t.H.push_back(1);
-  t.pair_count.push_back(1000);
+  t.pair_count.push_back(1e8);
   t.H_err.push_back(0);
   const double xi = 1.7;
   for (int b = 0; b < 300; ++b) {
     const double r = (b + 0.5) * 0.05;
     t.r.push_back(r);
-    t.H.push_back(r < 0.9 ? NAN : 0.3 * std::exp(-r / xi));
+    t.H.push_back(r < 0.9 ? NAN : 0.3 * std::exp(-r / xi) / r);
     t.pair_count.push_back(r < 0.9 ? 0 : 100 * r * r);
     t.H_err.push_back(0);
   }
   const XiEstimate e = xiFromH(t, 1.0);
-  EXPECT_NEAR(e.xi, xi, 0.01 * xi);  // shells average e^{−r/ξ} over their width: a small bias
+  EXPECT_NEAR(e.xi, xi, 0.01 * xi);  // shells average e^{−r/ξ}/r over their width: a small bias
+  // A pure exponential is not an OZ tail: the fit of ln(r H) sees a slower decay.
+  HrTable ex = t;
+  for (std::size_t k = 1; k < ex.size(); ++k)
+    if (ex.pair_count[k] > 0) ex.H[k] = 0.3 * std::exp(-ex.r[k] / xi);
+  EXPECT_GT(xiFromH(ex, 1.0).xi, 1.3 * xi);
   EXPECT_TRUE(std::isnan(e.xi_zero));
   for (std::size_t k = 1; k < t.size(); ++k)
     if (t.pair_count[k] > 0) t.H[k] = 0.3 * (5.0 - t.r[k]);
@@ -271,8 +277,13 @@ TEST(Heterogeneity, AccumulatorAveragesSnapshotsWithErrors) {
     EXPECT_NEAR(t.pair_count[b + 1], den / 4, 1e-9);
     EXPECT_TRUE(std::isfinite(t.H_err[b + 1]));
   }
-  EXPECT_TRUE(std::isfinite(acc.xi().mean));
-  EXPECT_TRUE(std::isfinite(acc.xi().err));
+  // The accumulator's ξ is the estimator on its averaged table (this cos field has no OZ tail, so either may
+  // be NaN, but both agree); the known-answer tests of ξ are in test_xi_estimators.cpp.
+  const double direct = xiFromH(acc.table(), 1.0).xi;
+  EXPECT_EQ(std::isfinite(acc.xi().mean), std::isfinite(direct));
+  if (std::isfinite(direct)) {
+    EXPECT_DOUBLE_EQ(acc.xi().mean, direct);
+  }
   // Round trip through the state format.
   StateWriter w;
   acc.save(w);

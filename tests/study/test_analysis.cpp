@@ -46,8 +46,13 @@ void writePoint(const std::string& dir, const StudyPoint& p, bool dynamics, std:
   const double rel = 0.005;
   std::string extra;
   if (dynamics)
-    extra = fmt::format("\"D\": {{\"mean\": {}, \"err\": {}}}, \"tau\": {{\"mean\": {}, \"err\": null}}, ",
-                        0.02 * std::pow(p.rate, 0.8), 0.0002 * std::pow(p.rate, 0.8), 1.0);
+    extra = fmt::format("\"D\": {{\"mean\": {}, \"err\": {}}}, \"tau\": {{\"mean\": {}, \"err\": null}}, "
+                        "\"xi\": {{\"mean\": {}, \"err\": {}}}, \"xi_k\": {{\"mean\": {}, \"err\": {}}}, "
+                        "\"chi_m\": {{\"mean\": {}, \"err\": {}}}, \"q6\": {{\"mean\": 0.02, \"err\": 0.001}}, "
+                        "\"ordered\": false, ",
+                        0.02 * std::pow(p.rate, 0.8), 0.0002 * std::pow(p.rate, 0.8), 1.0, 1.2 * std::pow(p.rate, -0.23),
+                        0.012 * std::pow(p.rate, -0.23), 1.1 * std::pow(p.rate, -0.25), 0.011 * std::pow(p.rate, -0.25),
+                        0.3 * std::pow(p.rate, -0.6), 0.003 * std::pow(p.rate, -0.6));
   jamflow::writeFileAtomically(
       dir + "/summary.json",
       fmt::format("{{{}\"S\": {{\"mean\": {}, \"err\": {}}}, \"P\": {{\"mean\": {}, \"err\": {}}}, "
@@ -78,6 +83,7 @@ TEST(StudyAnalysis, RecoversKnownExponentsFromASyntheticStudy) {
 rates = [1e-1, 1e-2, 1e-3, 1e-4, 1e-5]
 sizes = [500, 1000, 2000]
 seeds = [1]
+main_size = 2000
 [study.fit]
 S = [1e-3, 1e-1]
 P = [1e-3, 1e-1]
@@ -88,6 +94,11 @@ bootstrap = 20
   TempDir tmp;
   std::mt19937_64 rng(2);
   for (const auto& p : spec.points) writePoint(tmp.path + "/" + p.dir, p, p.n == 2000, rng);
+  // One point that ordered, as a later `jamflow analyze` found (analysis.json supersedes summary.json), with
+  // values that would spoil every fit it entered.
+  jamflow::writeFileAtomically(tmp.path + "/N2000_seed1/rate1e-03/analysis.json",
+                               "{\"xi\": {\"mean\": 500, \"err\": 1}, \"q6\": {\"mean\": 0.45, \"err\": 0.01}, "
+                               "\"ordered\": true}\n");
   const StudyAnalysis a = analyseStudy(tmp.path, spec);
   ASSERT_EQ(a.points.size(), 15u);
   EXPECT_EQ(a.unfinished, 0);
@@ -107,6 +118,13 @@ bootstrap = 20
   EXPECT_NEAR(value("y_D"), 0.8, 1e-6);
   EXPECT_NEAR(value("beta"), 0.27, 0.01);
   EXPECT_NEAR(value("alpha"), 0.23, 0.01);
+  const Json* ordered = j.find("study")->find("ordered_points");
+  ASSERT_NE(ordered, nullptr);
+  ASSERT_EQ(ordered->array().size(), 1u);
+  EXPECT_EQ(ordered->array()[0].string(), "N2000_seed1/rate1e-03");
+  EXPECT_NE(a.summary_csv.find(",0.45,"), std::string::npos);  // q6 of the ordered point is still listed
+  EXPECT_NEAR(value("alpha_k"), 0.25, 0.01);
+  EXPECT_NEAR(value("gamma_chi"), 0.6, 0.01);
   EXPECT_NEAR(value("z"), 0.27 / 0.23, 0.08);
   EXPECT_NE(j.find("beta")->find("method")->string().find("tau_collapse"), std::string::npos);
   EXPECT_NEAR(value("inv_y_rate"), kB, std::max(4 * err("inv_y_rate"), 0.1));

@@ -13,6 +13,7 @@
 #include "jamflow/analysis/heterogeneity.hpp"
 #include "jamflow/analysis/pair_correlation.hpp"
 #include "jamflow/analysis/picture.hpp"
+#include "jamflow/analysis/snapshot_analysis.hpp"
 #include "jamflow/box.hpp"
 #include "jamflow/config.hpp"
 #include "jamflow/errors.hpp"
@@ -100,8 +101,7 @@ int analyzeCommand(const AnalyzeOptions& opts) {
     if (ec) throw InputError(fmt::format("analyze: cannot create '{}': {}", out.string(), ec.message()));
   }
 
-  HrAccumulator hr;
-  HrOptions hr_opts;
+  SnapshotAnalysis snaps;
   double seconds = 0.0;
   std::size_t particles = 0;
   std::vector<Slab> slabs;  // of every used frame (a few hundred kB each); pictures are chosen at the end
@@ -127,9 +127,8 @@ int analyzeCommand(const AnalyzeOptions& opts) {
     }
     LeesEdwardsBox box(fr.box_length, fr.shear_rate);
     box.setStrain(fr.offset / fr.box_length);
-    const std::vector<double> m = mobility(vx, vy, vz);
-    if (hr.snapshots() == 0) hr = HrAccumulator(hr_opts.bin, 2.0 * *std::max_element(fr.radius.begin(), fr.radius.end()));
-    hr.add(pairHistogram(x, y, z, mobilityFluctuation(m), box, hr_opts));
+    if (snaps.snapshots() == 0) snaps = SnapshotAnalysis(*std::max_element(fr.radius.begin(), fr.radius.end()));
+    const std::vector<double> m = snaps.add(x, y, z, vx, vy, vz, box);
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     Slab s = extractSlab(x, y, z, fr.radius, m, fr.box_length);
     s.step = fr.step;
@@ -142,17 +141,19 @@ int analyzeCommand(const AnalyzeOptions& opts) {
     throw InputError(fmt::format("analyze: no frame of '{}' lies after the warm-up (use --all-frames)", traj.string()));
   for (std::size_t u : pictureFrames(used.size(), opts.pictures))
     writeFileAtomically((out / fmt::format("frame_{:04d}.png", used[u])).string(), renderSlabPng(slabs[u]));
-  writeFileAtomically((out / "hr.csv").string(), hr.csv());
-  const ValueError xi = hr.xi(), xi0 = hr.xiZero();
+  snaps.writeFiles(out.string());
+  const ValueError xi = snaps.hr().xi();
+  const XiChi k = snaps.sk().estimate();
   const std::string json = fmt::format(
-      "{{\n  \"source\": {},\n  \"frames\": {},\n  \"particles\": {},\n  \"xi\": {{\"mean\": {}, \"err\": {}}},\n"
-      "  \"xi_zero\": {{\"mean\": {}, \"err\": {}}},\n  \"hr_seconds_per_frame\": {}\n}}\n",
-      jsonString(traj.string()), used.size(), particles, jsonNum(xi.mean), jsonNum(xi.err), jsonNum(xi0.mean),
-      jsonNum(xi0.err), jsonNum(seconds / static_cast<double>(used.size())));
+      "{{\n  \"source\": {},\n  \"frames\": {},\n  \"particles\": {},\n  {}\"seconds_per_frame\": {}\n}}\n",
+      jsonString(traj.string()), used.size(), particles, snaps.summaryMembers(),
+      jsonNum(seconds / static_cast<double>(used.size())));
   writeFileAtomically((out / "analysis.json").string(), json);
   if (!opts.quiet)
-    std::fprintf(stderr, "jamflow: analyzed %zu frame(s) of %s: xi = %.4g +- %.2g; results in %s\n", used.size(),
-                 traj.string().c_str(), xi.mean, xi.err, out.string().c_str());
+    std::fprintf(stderr, "jamflow: analyzed %zu frame(s) of %s: xi = %.4g +- %.2g, xi_k = %.4g +- %.2g, Q6 = %.3f%s; "
+                 "results in %s\n",
+                 used.size(), traj.string().c_str(), xi.mean, xi.err, k.xi, k.xi_err, snaps.q6().mean,
+                 snaps.ordered() ? " (ORDERED)" : "", out.string().c_str());
   return 0;
 }
 

@@ -18,49 +18,110 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 namespace {
 
 struct Shells {
-  std::vector<double> r, h;
+  std::vector<double> r, h, pairs, err;  // err: standard error from the snapshot spread (NaN with one snapshot)
 };
 
 Shells coarseShells(const HrTable& t, double r_min) {
   constexpr double kWidth = 0.5;
   Shells s;
-  std::vector<double> num, den;
+  std::vector<double> num, den, var;
   for (std::size_t k = 1; k < t.size(); ++k) {  // row 0 is the r = 0 (i = j) row
     if (t.r[k] < r_min || !(t.pair_count[k] > 0) || !std::isfinite(t.H[k])) continue;
     const auto shell = static_cast<std::size_t>((t.r[k] - r_min) / kWidth);
     if (shell >= num.size()) {
       num.resize(shell + 1, 0.0);
       den.resize(shell + 1, 0.0);
+      var.resize(shell + 1, 0.0);
     }
     num[shell] += t.H[k] * t.pair_count[k];
     den[shell] += t.pair_count[k];
+    const double e = (k < t.H_err.size() ? t.H_err[k] : kNaN) * t.pair_count[k];
+    var[shell] += e * e;
   }
   for (std::size_t k = 0; k < num.size(); ++k) {
     if (!(den[k] > 0)) break;  // stop at a gap (the last, partial shell near L/2 is kept)
     s.r.push_back(r_min + (static_cast<double>(k) + 0.5) * kWidth);
     s.h.push_back(num[k] / den[k]);
+    s.pairs.push_back(den[k]);
+    s.err.push_back(std::sqrt(var[k]) / den[k]);
   }
   return s;
 }
 
-double xiFit(const HrTable& t, double r_min) {
-  const Shells s = coarseShells(t, r_min);
-  if (s.h.empty() || !(s.h[0] > 0)) return kNaN;
-  const double stop = std::exp(-3.0) * s.h[0];
+}  // namespace
+
+namespace {
+
+TailFit tailOnce(const Shells& s, double box_length) {
+  TailFit f;
+  // Shells while the signal stands clear of the noise: H̃ > σ (σ the snapshot standard error; with a single
+  // snapshot H̃ > 0), r̃ H̃ above e^{-4} of the first shell's, and r̃ ≤ L/3 (beyond, the periodic images of a
+  // long correlation flatten H̃).
   std::size_t end = 0;
-  while (end < s.h.size() && s.h[end] > stop) ++end;
-  if (end < 2) return kNaN;
-  double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (std::size_t k = 0; k < end; ++k) {
-    const double y = std::log(s.h[k]);
-    n += 1;
-    sx += s.r[k];
-    sy += y;
-    sxx += s.r[k] * s.r[k];
-    sxy += s.r[k] * y;
+  while (end < s.h.size()) {
+    const double h = s.h[end];
+    if (!(h > 0) || (std::isfinite(s.err[end]) && h <= s.err[end])) break;
+    if (end > 0 && s.r[end] * h < std::exp(-4.0) * s.r[0] * s.h[0]) break;
+    if (s.r[end] > box_length / 3.0) break;
+    ++end;
   }
-  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
-  return slope < 0 ? -1.0 / slope : kNaN;
+  if (end < 3) return f;
+  // ln(r̃ H̃) = ln A − r̃/ξ, weights (H̃/σ)² (σ_ln = σ/H̃); unweighted without errors.
+  double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (std::size_t k = 0; k < end; ++k) {
+    const double w = std::isfinite(s.err[k]) && s.err[k] > 0 ? (s.h[k] / s.err[k]) * (s.h[k] / s.err[k]) : 1.0;
+    const double y = std::log(s.r[k] * s.h[k]);
+    sw += w;
+    sx += w * s.r[k];
+    sy += w * y;
+    sxx += w * s.r[k] * s.r[k];
+    sxy += w * s.r[k] * y;
+  }
+  const double slope = (sw * sxy - sx * sy) / (sw * sxx - sx * sx);
+  if (!(slope < 0)) return f;
+  f.xi = -1.0 / slope;
+  f.amplitude = std::exp((sy - slope * sx) / sw);
+  f.r_lo = s.r[0];
+  f.r_hi = s.r[end - 1];
+  f.ok = true;
+  return f;
+}
+
+}  // namespace
+
+TailFit fitCorrelationTail(const HrTable& t, double r_lo, double box_length) {
+  // δm_i = m_i − ⟨m⟩ in each snapshot forces Σ_{i≠j} δm_i δm_j = −Σ δm_i²: beyond the correlation, H sits at
+  // c0 ≈ −S_m(k→0)/N, with S_m(0) = [Σ δm_i² + 2 Σ_{i<j, r<R} δm_i δm_j]/N the correlation summed out to R
+  // (the end of the fitted tail plus 4ξ). The fit is done on H − c0, and c0 re-estimated, three times.
+  TailFit f;
+  if (t.size() < 2 || !(t.pair_count[0] > 0) || !std::isfinite(t.H[0])) return f;
+  const double n = t.pair_count[0];
+  double c0 = 0;
+  for (int pass = 0; pass < 3; ++pass) {
+    HrTable shifted = t;
+    for (std::size_t k = 1; k < shifted.size(); ++k) shifted.H[k] -= c0;
+    f = tailOnce(coarseShells(shifted, r_lo), box_length);
+    if (!f.ok) break;
+    f.offset = c0;
+    const double R = std::min(0.5 * box_length, f.r_hi + 4 * f.xi);
+    double s0 = t.H[0] * n;
+    for (std::size_t k = 1; k < t.size(); ++k)
+      if (t.r[k] < R && t.pair_count[k] > 0 && std::isfinite(t.H[k])) s0 += 2 * (t.H[k] - c0) * t.pair_count[k];
+    c0 = -(s0 / n) / n;
+  }
+  return f;
+}
+
+namespace {
+
+double xiFit(const HrTable& t, double r_min) {
+  const TailFit f = fitCorrelationTail(t, 2.0 * r_min, 2.0 * t.r.back());
+  return f.ok ? f.xi : kNaN;
+}
+
+double ampFit(const HrTable& t, double r_min) {
+  const TailFit f = fitCorrelationTail(t, 2.0 * r_min, 2.0 * t.r.back());
+  return f.ok ? f.amplitude : kNaN;
 }
 
 double xiZeroCrossing(const HrTable& t, double r_min) {
@@ -73,6 +134,8 @@ double xiZeroCrossing(const HrTable& t, double r_min) {
 }  // namespace
 
 XiEstimate xiFromH(const HrTable& t, double r_min) { return {xiFit(t, r_min), xiZeroCrossing(t, r_min)}; }
+
+std::size_t HrAccumulator::blocks() const { return std::min<std::size_t>(kMaxJackknifeBlocks, snapshots()); }
 
 void HrAccumulator::add(const PairHistogram& h) {
   if (self_.empty()) {
@@ -91,8 +154,9 @@ HrTable HrAccumulator::table(std::size_t leave_out) const {
   HrTable t;
   const std::size_t ns = snapshots();
   double self = 0, n = 0, used = 0;
+  auto left = [&](std::size_t s) { return leave_out != SIZE_MAX && s * blocks() / ns == leave_out; };
   for (std::size_t s = 0; s < ns; ++s)
-    if (s != leave_out) {
+    if (!left(s)) {
       self += self_[s];
       n += n_[s];
       used += 1;
@@ -105,7 +169,7 @@ HrTable HrAccumulator::table(std::size_t leave_out) const {
   {  // spread of the per-snapshot self term
     double s1 = 0, s2 = 0;
     for (std::size_t s = 0; s < ns; ++s)
-      if (s != leave_out && n_[s] > 0) {
+      if (!left(s) && n_[s] > 0) {
         const double v = self_[s] / n_[s];
         s1 += v;
         s2 += v * v;
@@ -115,7 +179,7 @@ HrTable HrAccumulator::table(std::size_t leave_out) const {
   for (std::size_t b = 0; b < bins_; ++b) {
     double sn = 0, sd = 0, s1 = 0, s2 = 0, m = 0;
     for (std::size_t s = 0; s < ns; ++s) {
-      if (s == leave_out) continue;
+      if (left(s)) continue;
       const double nu = num_[s * bins_ + b], de = den_[s * bins_ + b];
       sn += nu;
       sd += de;
@@ -134,18 +198,19 @@ HrTable HrAccumulator::table(std::size_t leave_out) const {
   return t;
 }
 
-HrTable HrAccumulator::table() const { return table(static_cast<std::size_t>(-1)); }
+HrTable HrAccumulator::table() const { return table(SIZE_MAX); }
 
 ValueError HrAccumulator::jackknife(double (*estimator)(const HrTable&, double)) const {
   const double mean = estimator(table(), r_min_);
   std::vector<double> loo;
-  if (snapshots() >= 2)
-    for (std::size_t s = 0; s < snapshots(); ++s) loo.push_back(estimator(table(s), r_min_));
+  if (blocks() >= 2)
+    for (std::size_t b = 0; b < blocks(); ++b) loo.push_back(estimator(table(b), r_min_));
   return {mean, jackknifeError(loo)};
 }
 
 ValueError HrAccumulator::xi() const { return jackknife(&xiFit); }
 ValueError HrAccumulator::xiZero() const { return jackknife(&xiZeroCrossing); }
+ValueError HrAccumulator::xiAmplitude() const { return jackknife(&ampFit); }
 
 std::string HrAccumulator::csv() const {
   const HrTable t = table();

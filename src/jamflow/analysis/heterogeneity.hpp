@@ -25,15 +25,31 @@ struct ValueError {
   double err;
 };
 
-// Correlation-length estimators on H coarse-grained into shells of width 0.5 starting at r_min (the largest
-// grain diameter, i.e. beyond the contact peak); H̃_k = Σ num / Σ den over shell k, r̃_k its centre.
-//   xi       exponential fit: least squares of ln H̃_k = a − r̃_k/ξ over the shells k < k_end, k_end the first
-//            shell with H̃_k ≤ e^{-3} H̃_0 (or ≤ 0); needs H̃_0 > 0 and two shells (NaN otherwise)
-//   xi_zero  first zero crossing of H̃ (linear interpolation between shell centres); NaN if none up to L/2
+// Correlation-length estimators on H coarse-grained into shells of width 0.5 starting at r_lo; H̃_k = Σ num /
+// Σ den over shell k, r̃_k its centre.
+//   xi       the correlation of the field beyond the packing's first two coordination shells (r_lo = 2 d):
+//            the 3D Ornstein–Zernike form H̃ = A e^{−r̃/ξ} / r̃ (the Fourier partner of S_m(k) = χ/(1 + k²ξ²),
+//            structure_factor.hpp), as a weighted straight-line fit of ln(r̃_k H̃_k) with weights (H̃_k/σ_k)²
+//            (σ_k the snapshot standard error), over the shells from r_lo while H̃_k > σ_k, r̃_k H̃_k stays
+//            above e^{-4} of the first shell's and r̃_k ≤ L/3 (periodic images flatten H̃ further out). H(r) is an average over pairs at r, so the packing's g(r) is
+//            divided out; the contact peak and the split second shell (r ≈ 1 … 2) carry the packing's own
+//            structure and are left out. NaN with fewer than 3 such shells. The finite-N offset of a connected
+//            correlation, c0 ≈ −S_m(0)/N (δm sums to zero in each snapshot), is estimated from H itself and
+//            subtracted first (fitCorrelationTail).
+//   xi_zero  first zero crossing of H̃ from r_lo = the largest diameter (linear interpolation); NaN if none
+// Errors: jackknife over contiguous blocks of snapshots (at most kMaxJackknifeBlocks), so correlated
+// consecutive snapshots do not shrink them.
 struct XiEstimate {
   double xi, xi_zero;
 };
 XiEstimate xiFromH(const HrTable& t, double r_min);
+
+struct TailFit {
+  bool ok = false;
+  double xi = 0, amplitude = 0, r_lo = 0, r_hi = 0, offset = 0;  // offset: c0 below
+};
+constexpr std::size_t kMaxJackknifeBlocks = 8;
+TailFit fitCorrelationTail(const HrTable& t, double r_lo, double box_length);
 
 class HrAccumulator {
  public:
@@ -45,9 +61,11 @@ class HrAccumulator {
   double bin() const { return bin_; }
 
   HrTable table() const;           // all snapshots
-  HrTable table(std::size_t leave_out) const;  // all but one (jackknife)
-  ValueError xi() const;      // exponential-fit estimator, jackknife error
+  HrTable table(std::size_t leave_out) const;  // all but jackknife block leave_out
+  ValueError xi() const;      // tail (OZ) estimator, jackknife error
   ValueError xiZero() const;  // first zero crossing, jackknife error
+  ValueError xiAmplitude() const;  // A of the tail fit
+  std::size_t blocks() const;
   double rMin() const { return r_min_; }
   std::string csv() const;        // r,H,pair_count,H_err
 

@@ -28,6 +28,7 @@
 #include "jamflow/analysis/heterogeneity.hpp"
 #include "jamflow/analysis/multitau.hpp"
 #include "jamflow/analysis/pair_correlation.hpp"
+#include "jamflow/analysis/snapshot_analysis.hpp"
 #include "jamflow/analysis/picture.hpp"
 #include "jamflow/analysis/state_io.hpp"
 #include "jamflow/errors.hpp"
@@ -44,7 +45,7 @@ constexpr int kPv = 16;      // C_V correlator points per level
 constexpr int kPr = 8;       // MSD correlator points per level
 constexpr int kBlocks = 8;   // time blocks for the jackknife
 constexpr double kSlabHalfThickness = 1.5;
-constexpr std::uint64_t kStateMagic = 0x4a464f5446310003ULL;  // "JFOTF1", version 3
+constexpr std::uint64_t kStateMagic = 0x4a464f5446310004ULL;  // "JFOTF1", version 4
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // CPU time of the calling thread (unlike wall time, not inflated when a loaded machine deschedules it).
@@ -107,8 +108,7 @@ struct OnTheFlyAnalysis::Impl {
   std::vector<double> rbuf;
   std::int64_t block_len = 1, measured = 0;
   std::vector<double> vsum, vcnt, rsum, rcnt;  // [block][slot][group] and [block][slot]
-  HrAccumulator hr;
-  HrOptions hr_opts;
+  SnapshotAnalysis snaps;
   Slab first, last;
   double sample_seconds = 0, sample_cpu_seconds = 0, sample_calls = 0, snapshot_seconds = 0, snapshot_calls = 0;
 
@@ -245,7 +245,7 @@ OnTheFlyAnalysis::OnTheFlyAnalysis(const Config& cfg, const System& sys) : impl_
   a.rcorr = MultiTau<double>(3, a.K, kPr, levelsFor(cover, kPr), CorrKernel::SquaredDifference, Coarsen::Decimate);
   a.vbuf.assign(3 * a.K, 0.0f);
   a.rbuf.assign(3 * a.K, 0.0);
-  a.hr = HrAccumulator(a.hr_opts.bin, 2.0 * p.maxRadius());
+  a.snaps = SnapshotAnalysis(p.maxRadius());
   if (a.K > 0) a.remap(sys.reader());
 }
 
@@ -311,8 +311,7 @@ void OnTheFlyAnalysis::snapshot(const System& sys, bool measuring) {
   const Particles& p = sys.particles();
   std::vector<double> vx(a.n);
   for (std::size_t i = 0; i < a.n; ++i) vx[i] = sys.fluctuationVx(i);
-  const std::vector<double> m = mobility(vx, p.vy, p.vz);
-  a.hr.add(pairHistogram(p.x, p.y, p.z, mobilityFluctuation(m), sys.box(), a.hr_opts));
+  const std::vector<double> m = a.snaps.add(p.x, p.y, p.z, vx, p.vy, p.vz, sys.box());
   Slab s = extractSlab(p.x, p.y, p.z, p.radius, m, sys.box().length(), kSlabHalfThickness);
   s.step = sys.stepCount();
   s.time = sys.time();
@@ -345,7 +344,7 @@ std::vector<double> OnTheFlyAnalysis::saveState() const {
   w.vec(a.vcnt);
   w.vec(a.rsum);
   w.vec(a.rcnt);
-  a.hr.save(w);
+  a.snaps.save(w);
   saveSlab(w, a.first);
   saveSlab(w, a.last);
   for (double v : {a.sample_seconds, a.sample_cpu_seconds, a.sample_calls, a.snapshot_seconds, a.snapshot_calls})
@@ -380,7 +379,7 @@ void OnTheFlyAnalysis::loadState(const std::vector<double>& state) {
   if (a.vcnt.size() % a.vslots() != 0 || a.vsum.size() != 3 * a.vcnt.size() ||
       a.rcnt.size() != a.blocks() * a.rslots() || a.rsum.size() != 3 * a.rcnt.size() || a.block_len < 1)
     StateReader::fail("correlator sums are inconsistent");
-  a.hr.load(r);
+  a.snaps.load(r);
   loadSlab(r, a.first);
   loadSlab(r, a.last);
   a.sample_seconds = r.num();
@@ -401,7 +400,7 @@ void OnTheFlyAnalysis::writeResults(const std::string& dir) const {
     writeFileAtomically(path("vacf.csv"), tableCsv("t,C_V,C_Vx,C_Vy,C_Vz\n", t.vacf));
     writeFileAtomically(path("msd.csv"), tableCsv("t,msd,msd_x,msd_y,msd_z\n", t.msd));
   }
-  if (a.hr.snapshots() > 0) writeFileAtomically(path("hr.csv"), a.hr.csv());
+  a.snaps.writeFiles(dir);
   if (!a.first.empty()) writeFileAtomically(path("snapshot_first.png"), renderSlabPng(a.first));
   if (!a.last.empty()) writeFileAtomically(path("snapshot_last.png"), renderSlabPng(a.last));
 }
@@ -422,13 +421,10 @@ std::string OnTheFlyAnalysis::summaryJson() const {
     }
     for (int q = 0; q < 6; ++q) err[q] = jackknifeError(loo[q]);
   }
-  const ValueError xi = a.hr.snapshots() > 0 ? a.hr.xi() : ValueError{kNaN, kNaN};
-  const ValueError xi0 = a.hr.snapshots() > 0 ? a.hr.xiZero() : ValueError{kNaN, kNaN};
   const char* names[6] = {"tau", "tau_int", "D", "D_y", "D_z", "l_c"};
   std::string out;
   for (int q = 0; q < 6; ++q) out += jsonStat(names[q], mean[q], err[q]) + ",\n  ";
-  out += jsonStat("xi", xi.mean, xi.err) + ",\n  ";
-  out += jsonStat("xi_zero", xi0.mean, xi0.err) + ",\n  ";
+  out += a.snaps.summaryMembers();
   auto perParticleStep = [&](double seconds) {
     return a.sample_calls > 0 && a.n > 0 ? seconds / a.sample_calls / static_cast<double>(a.n) * 1e9 : kNaN;
   };
@@ -437,7 +433,7 @@ std::string OnTheFlyAnalysis::summaryJson() const {
                      "  \"analysis_cpu_ns_per_particle_step\": {},\n  \"hr_snapshots\": {},\n"
                      "  \"hr_seconds_per_snapshot\": {}",
                      a.K, jsonNum(perParticleStep(a.sample_seconds)), jsonNum(perParticleStep(a.sample_cpu_seconds)),
-                     a.hr.snapshots(), jsonNum(s_snap));
+                     a.snaps.snapshots(), jsonNum(s_snap));
   return out;
 }
 

@@ -103,8 +103,22 @@ bool readPointSummary(const std::string& point_dir, PointResult& r) {
   r.D_z_err = j.errAt("D_z");
   r.l_c = j.meanAt("l_c");
   r.l_c_err = j.errAt("l_c");
-  r.xi = j.meanAt("xi");
-  r.xi_err = j.errAt("xi");
+  // The snapshot measures; a later `jamflow analyze` of the point (analysis.json) supersedes them.
+  auto snapshotMeasures = [&r](const Json& src) {
+    r.xi = src.meanAt("xi");
+    r.xi_err = src.errAt("xi");
+    r.xi_amp = src.meanAt("xi_amp");
+    r.xi_k = src.meanAt("xi_k");
+    r.xi_k_err = src.errAt("xi_k");
+    r.chi_m = src.meanAt("chi_m");
+    r.chi_m_err = src.errAt("chi_m");
+    r.q6 = src.meanAt("q6");
+    r.layering = src.meanAt("layering");
+    if (const Json* o = src.find("ordered")) r.ordered = o->boolean() ? 1.0 : 0.0;
+  };
+  snapshotMeasures(j);
+  const std::string analysis_path = (fs::path(point_dir) / "analysis.json").string();
+  if (fileExists(analysis_path)) snapshotMeasures(Json::parse(readFile(analysis_path), analysis_path));
   r.measured_strain = j.numberAt("measured_strain");
   r.max_profile_deviation = j.numberAt("max_profile_deviation");
   r.energy_balance = j.numberAt("energy_balance");
@@ -150,6 +164,14 @@ const std::vector<Column>& csvColumns() {
       {"xi_err", &PointResult::xi_err},
       {"xi_collapse", &PointResult::xi_collapse},
       {"xi_collapse_err", &PointResult::xi_collapse_err},
+      {"xi_amp", &PointResult::xi_amp},
+      {"xi_k", &PointResult::xi_k},
+      {"xi_k_err", &PointResult::xi_k_err},
+      {"chi_m", &PointResult::chi_m},
+      {"chi_m_err", &PointResult::chi_m_err},
+      {"q6", &PointResult::q6},
+      {"layering", &PointResult::layering},
+      {"ordered", &PointResult::ordered},
       {"measured_strain", &PointResult::measured_strain},
       {"max_profile_deviation", &PointResult::max_profile_deviation},
       {"energy_balance", &PointResult::energy_balance},
@@ -351,8 +373,20 @@ StudyAnalysis analyseStudy(const std::string& dir, const StudySpec& spec) {
   }
 
   // 4. Seed averages per (N, rate).
+  // Points whose steady state ordered (the ordering guard) enter no average and no fit.
   std::map<std::pair<std::int64_t, std::string>, std::vector<const PointResult*>> groups;
-  for (const auto& p : out.points) groups[{p.n, rateLabel(p.rate)}].push_back(&p);
+  std::vector<std::string> ordered_points;
+  for (const auto& p : out.points) {
+    if (p.ordered == 1.0) {
+      ordered_points.push_back(p.dir);
+      continue;
+    }
+    groups[{p.n, rateLabel(p.rate)}].push_back(&p);
+  }
+  if (!ordered_points.empty())
+    out.notes.push_back(fmt::format("{} point(s) ordered (Q6 or layering above the guard) and are left out of every "
+                                    "fit",
+                                    ordered_points.size()));
   struct QDef {
     const char* name;
     double PointResult::*v;
@@ -370,6 +404,8 @@ StudyAnalysis analyseStudy(const std::string& dir, const StudySpec& spec) {
       {"l_c", &PointResult::l_c, &PointResult::l_c_err},
       {"xi", &PointResult::xi, &PointResult::xi_err},
       {"xi_collapse", &PointResult::xi_collapse, &PointResult::xi_collapse_err},
+      {"xi_k", &PointResult::xi_k, &PointResult::xi_k_err},
+      {"chi_m", &PointResult::chi_m, &PointResult::chi_m_err},
   };
   std::vector<Aggregate> aggs;
   for (const auto& [key, pts] : groups) {
@@ -444,11 +480,15 @@ StudyAnalysis analyseStudy(const std::string& dir, const StudySpec& spec) {
   entries.push_back(beta);
   Entry yD = fitEntry("y_D", count("D") >= 2 ? "D" : "D_y", 1.0, "D");
   entries.push_back(yD);
+  // α from the tail length of H(r) (the paper's route, beyond the packing's shells); α_k from the OZ length of
+  // S_m(k); the collapse of the whole H(r)/H(0) (dominated by the contact peak) is kept as alpha_collapse.
   const Entry alpha_c = fitEntry("alpha_collapse", "xi_collapse", -1.0, "xi");
   const Entry alpha_s = fitEntry("alpha_summary", "xi", -1.0, "xi");
-  Entry alpha = count("xi_collapse") >= 2 ? alpha_c : alpha_s;
+  Entry alpha = alpha_s;
   alpha.key = "alpha";
   entries.push_back(alpha);
+  entries.push_back(fitEntry("alpha_k", "xi_k", -1.0, "xi"));
+  entries.push_back(fitEntry("gamma_chi", "chi_m", -1.0, "xi"));
   {
     const ValueError q = ratio({beta.value, beta.err}, {alpha.value, alpha.err});
     Entry z;
@@ -531,10 +571,12 @@ StudyAnalysis analyseStudy(const std::string& dir, const StudySpec& spec) {
   for (const auto& n : out.notes) notes += (notes.empty() ? "" : ", ") + jsonString(n);
   std::string chains;
   for (const auto& c : chain_json) chains += (chains.empty() ? "" : ", ") + c;
+  std::string ordered_list;
+  for (const auto& d : ordered_points) ordered_list += (ordered_list.empty() ? "" : ", ") + jsonString(d);
   j += fmt::format("  \"study\": {{\"main_size\": {}, \"points\": {}, \"finished\": {}, \"cv_collapse\": {}, "
-                   "\"h_collapse\": {}, \"chains\": [{}], \"notes\": [{}]}}\n}}\n",
-                   main_n, spec.points.size(), out.points.size(), jsonString(cv_method), jsonString(h_method), chains,
-                   notes);
+                   "\"h_collapse\": {}, \"ordered_points\": [{}], \"chains\": [{}], \"notes\": [{}]}}\n}}\n",
+                   main_n, spec.points.size(), out.points.size(), jsonString(cv_method), jsonString(h_method),
+                   ordered_list, chains, notes);
   out.exponents_json = j;
   return out;
 }

@@ -24,6 +24,7 @@ class Json {
   bool isArray() const { return type_ == Type::Array; }
   bool isString() const { return type_ == Type::String; }
   double number() const { return number_; }
+  bool boolean() const { return type_ == Type::Bool && bool_; }
   const std::string& string() const { return string_; }
   const std::vector<Json>& array() const { return array_; }
   const std::map<std::string, Json>& object() const { return object_; }

@@ -305,6 +305,52 @@ std::string findFiguresScript(const std::string& hint) {
   return "";
 }
 
+// Analyse the finished points of DIR (unfinished ones are left out with a note), write summary.csv and
+// exponents.json, and draw the figures unless --no-figures.
+int analyseAndDraw(const std::string& dir, const StudySpec& spec, const StudyOptions& opts,
+                   std::chrono::steady_clock::time_point t_start) {
+  auto log = [&](const std::string& line) {
+    if (!opts.quiet) std::fprintf(stderr, "%s\n", line.c_str());
+  };
+  const StudyAnalysis a = analyseStudy(dir, spec);
+  writeFileAtomically(pathIn(dir, "summary.csv"), a.summary_csv);
+  writeFileAtomically(pathIn(dir, "exponents.json"), a.exponents_json);
+  for (const auto& n : a.notes) log("jamflow study: note: " + n);
+  {
+    const Json ex = Json::parse(a.exponents_json, "exponents.json");
+    std::string line;
+    for (const char* k : {"inv_delta_S", "inv_delta_P", "y_T", "beta", "y_D", "alpha", "z", "inv_y_S", "inv_y_P",
+                          "inv_y_rate"}) {
+      const Json* e = ex.find(k);
+      const double v = e ? e->numberAt("value") : NAN, er = e ? e->numberAt("err") : NAN;
+      line += std::isfinite(v) ? fmt::format("  {} = {:.3f}{}", k, v, std::isfinite(er) ? fmt::format(" +- {:.3f}", er) : "")
+                               : fmt::format("  {} = n/a", k);
+    }
+    log("jamflow study: exponents:" + line);
+  }
+  log(fmt::format("jamflow study: {} points finished ({} in this session); wrote {} and {}", a.points.size(),
+                  formatDuration(std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()),
+                  pathIn(dir, "summary.csv"), pathIn(dir, "exponents.json")));
+
+  if (!opts.no_figures) {
+    const std::string script = findFiguresScript(opts.figures_script);
+    if (script.empty()) {
+      log("jamflow study: note: scripts/figures.py not found (set JAMFLOW_FIGURES=/path/to/figures.py); no figures");
+    } else if (const std::string py = pythonInterpreter(); !pythonHasMatplotlib(py)) {
+      log("jamflow study: note: " + py + " with matplotlib is not available; no figures (install python3-matplotlib "
+          "and run: python3 " + script + " " + dir + ")");
+    } else {
+      const std::string cmd = shellQuote(py) + " " + shellQuote(script) + " " + shellQuote(dir);
+      const int frc = std::system(cmd.c_str());
+      if (frc != 0)
+        log(fmt::format("jamflow study: note: the figure script failed (exit {}); rerun: {}", frc, cmd));
+      else
+        log("jamflow study: figures in " + pathIn(dir, "figures"));
+    }
+  }
+  return 0;
+}
+
 int studyCommand(const StudyOptions& opts) {
   if (opts.study_path.empty()) throw InputError("missing study file: jamflow study STUDY.toml -o DIR");
   if (opts.output_dir.empty()) throw InputError("missing output directory: use -o DIR");
@@ -383,6 +429,11 @@ int studyCommand(const StudyOptions& opts) {
                 all_ps, left_ps, formatDuration(wall).c_str(), jobs, threads, threads == 1 ? "" : "s",
                 formatDuration(cpu).c_str());
     return 0;
+  }
+
+  if (opts.analyze_only) {
+    if (!exists) throw InputError(fmt::format("--analyze-only: no study directory '{}'", dir));
+    return analyseAndDraw(dir, spec, opts, std::chrono::steady_clock::now());
   }
 
   // ---------------------------------------------------------------------------------------------- execute
@@ -559,43 +610,8 @@ int studyCommand(const StudyOptions& opts) {
     return rc;
   }
 
-  // ----------------------------------------------------------------------------------------------- analyse
-  const StudyAnalysis a = analyseStudy(dir, spec);
-  writeFileAtomically(pathIn(dir, "summary.csv"), a.summary_csv);
-  writeFileAtomically(pathIn(dir, "exponents.json"), a.exponents_json);
-  for (const auto& n : a.notes) log("jamflow study: note: " + n);
-  {
-    const Json ex = Json::parse(a.exponents_json, "exponents.json");
-    std::string line;
-    for (const char* k : {"inv_delta_S", "inv_delta_P", "y_T", "beta", "y_D", "alpha", "z", "inv_y_S", "inv_y_P",
-                          "inv_y_rate"}) {
-      const Json* e = ex.find(k);
-      const double v = e ? e->numberAt("value") : NAN, er = e ? e->numberAt("err") : NAN;
-      line += std::isfinite(v) ? fmt::format("  {} = {:.3f}{}", k, v, std::isfinite(er) ? fmt::format(" +- {:.3f}", er) : "")
-                               : fmt::format("  {} = n/a", k);
-    }
-    log("jamflow study: exponents:" + line);
-  }
-  log(fmt::format("jamflow study: {} points finished ({} in this session); wrote {} and {}", a.points.size(),
-                  formatDuration(std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()),
-                  pathIn(dir, "summary.csv"), pathIn(dir, "exponents.json")));
-
-  if (!opts.no_figures) {
-    const std::string script = findFiguresScript(opts.figures_script);
-    if (script.empty()) {
-      log("jamflow study: note: scripts/figures.py not found (set JAMFLOW_FIGURES=/path/to/figures.py); no figures");
-    } else if (const std::string py = pythonInterpreter(); !pythonHasMatplotlib(py)) {
-      log("jamflow study: note: " + py + " with matplotlib is not available; no figures (install python3-matplotlib "
-          "and run: python3 " + script + " " + dir + ")");
-    } else {
-      const std::string cmd = shellQuote(py) + " " + shellQuote(script) + " " + shellQuote(dir);
-      const int frc = std::system(cmd.c_str());
-      if (frc != 0)
-        log(fmt::format("jamflow study: note: the figure script failed (exit {}); rerun: {}", frc, cmd));
-      else
-        log("jamflow study: figures in " + pathIn(dir, "figures"));
-    }
-  }
+  const int arc = analyseAndDraw(dir, spec, opts, t_start);
+  if (arc != 0) return arc;
   if (failed_chains.load() > 0) {
     std::fprintf(stderr, "jamflow study: %d chain%s stopped on a numerical failure (exit 3)\n", failed_chains.load(),
                  failed_chains.load() == 1 ? "" : "s");

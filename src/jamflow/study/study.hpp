@@ -28,6 +28,7 @@ struct StudyOptions {
   bool resume = false;
   bool dry_run = false;
   bool no_figures = false;
+  bool analyze_only = false;  // analyse the finished points of an existing DIR, run nothing
   bool quiet = false;
   double speed_ns = 0.0;    // dry run: assumed ns per particle-step (0: measure)
   std::string figures_script;  // "" : located next to the executable (../scripts/figures.py) or $JAMFLOW_FIGURES
