@@ -379,7 +379,7 @@ int studyCommand(const StudyOptions& opts) {
 
   const bool exists = fs::exists(dir);
   if (exists && !fs::is_directory(dir)) throw InputError(fmt::format("output '{}' exists and is not a directory", dir));
-  if (exists && !opts.resume && !opts.dry_run && !fs::is_empty(dir))
+  if (exists && !opts.resume && !opts.dry_run && !opts.analyze_only && !fs::is_empty(dir))
     throw InputError(fmt::format("output directory '{}' exists: use --resume to continue that study (finished points "
                                  "are kept), or choose a new directory",
                                  dir));
