@@ -121,6 +121,11 @@ DynamicsEstimate estimateDynamics(const CorrTable& vacf, const CorrTable& msd, d
   return e;
 }
 
+double standardErrorOfMean(double sum, double sum_sq, double m) {
+  if (!(m >= 2)) return kNaN;
+  return std::sqrt(std::max(0.0, (sum_sq - sum * sum / m) / (m - 1)) / m);
+}
+
 double jackknifeError(const std::vector<double>& leave_one_out) {
   double sum = 0;
   std::size_t n = 0;

@@ -38,4 +38,13 @@ DynamicsEstimate estimateDynamics(const CorrTable& vacf, const CorrTable& msd, d
 // estimates are dropped; NaN with fewer than 2.
 double jackknifeError(const std::vector<double>& leave_one_out);
 
+// Snapshot jackknife: at most kMaxJackknifeBlocks contiguous blocks of snapshots, so that correlated consecutive
+// snapshots do not shrink the error; snapshot s of n belongs to block s · blocks / n.
+constexpr std::size_t kMaxJackknifeBlocks = 8;
+inline std::size_t jackknifeBlocks(std::size_t snapshots) { return snapshots < kMaxJackknifeBlocks ? snapshots : kMaxJackknifeBlocks; }
+inline std::size_t jackknifeBlockOf(std::size_t s, std::size_t snapshots) { return s * jackknifeBlocks(snapshots) / snapshots; }
+
+// Standard error of the mean of m values from their sum and sum of squares; NaN with fewer than 2.
+double standardErrorOfMean(double sum, double sum_sq, double m);
+
 }  // namespace jamflow::analysis

@@ -135,7 +135,7 @@ double xiZeroCrossing(const HrTable& t, double r_min) {
 
 XiEstimate xiFromH(const HrTable& t, double r_min) { return {xiFit(t, r_min), xiZeroCrossing(t, r_min)}; }
 
-std::size_t HrAccumulator::blocks() const { return std::min<std::size_t>(kMaxJackknifeBlocks, snapshots()); }
+std::size_t HrAccumulator::blocks() const { return jackknifeBlocks(snapshots()); }
 
 void HrAccumulator::add(const PairHistogram& h) {
   if (self_.empty()) {
@@ -154,7 +154,7 @@ HrTable HrAccumulator::table(std::size_t leave_out) const {
   HrTable t;
   const std::size_t ns = snapshots();
   double self = 0, n = 0, used = 0;
-  auto left = [&](std::size_t s) { return leave_out != SIZE_MAX && s * blocks() / ns == leave_out; };
+  auto left = [&](std::size_t s) { return leave_out != SIZE_MAX && jackknifeBlockOf(s, ns) == leave_out; };
   for (std::size_t s = 0; s < ns; ++s)
     if (!left(s)) {
       self += self_[s];
@@ -174,7 +174,7 @@ HrTable HrAccumulator::table(std::size_t leave_out) const {
         s1 += v;
         s2 += v * v;
       }
-    if (used >= 2) t.H_err[0] = std::sqrt(std::max(0.0, (s2 - s1 * s1 / used) / (used - 1)) / used);
+    t.H_err[0] = standardErrorOfMean(s1, s2, used);
   }
   for (std::size_t b = 0; b < bins_; ++b) {
     double sn = 0, sd = 0, s1 = 0, s2 = 0, m = 0;
@@ -193,7 +193,7 @@ HrTable HrAccumulator::table(std::size_t leave_out) const {
     t.r.push_back((static_cast<double>(b) + 0.5) * bin_);
     t.H.push_back(sd > 0 ? sn / sd : kNaN);
     t.pair_count.push_back(sd / used);
-    t.H_err.push_back(m >= 2 ? std::sqrt(std::max(0.0, (s2 - s1 * s1 / m) / (m - 1)) / m) : kNaN);
+    t.H_err.push_back(standardErrorOfMean(s1, s2, m));
   }
   return t;
 }

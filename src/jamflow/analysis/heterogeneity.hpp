@@ -37,8 +37,7 @@ struct ValueError {
 //            correlation, c0 ≈ −S_m(0)/N (δm sums to zero in each snapshot), is estimated from H itself and
 //            subtracted first (fitCorrelationTail).
 //   xi_zero  first zero crossing of H̃ from r_lo = the largest diameter (linear interpolation); NaN if none
-// Errors: jackknife over contiguous blocks of snapshots (at most kMaxJackknifeBlocks), so correlated
-// consecutive snapshots do not shrink them.
+// Errors: jackknife over contiguous blocks of snapshots (jackknifeBlocks, dynamics.hpp).
 struct XiEstimate {
   double xi, xi_zero;
 };
@@ -48,7 +47,6 @@ struct TailFit {
   bool ok = false;
   double xi = 0, amplitude = 0, r_lo = 0, r_hi = 0, offset = 0;  // offset: c0 below
 };
-constexpr std::size_t kMaxJackknifeBlocks = 8;
 TailFit fitCorrelationTail(const HrTable& t, double r_lo, double box_length);
 
 class HrAccumulator {

@@ -10,13 +10,13 @@
 #include <stdexcept>
 
 #include "jamflow/analysis/dynamics.hpp"
+#include "jamflow/study/optimize.hpp"
 
 namespace jamflow::analysis {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr std::size_t kMaxBlocks = 8;
 }  // namespace
 
 std::vector<WaveVector> shellVectors(const LeesEdwardsBox& box, const StructureFactorOptions& opt) {
@@ -185,39 +185,11 @@ OzFit fitOrnsteinZernike(const std::vector<double>& k, const std::vector<double>
     // Weights from a first unweighted-by-model pass (σ ∝ S_j), then from the fit itself.
     std::vector<double> wgt(end);
     for (std::size_t j = 0; j < end; ++j) wgt[j] = nn[j] / std::max(ss[j] * ss[j], 1e-300);
-    double best_xi = xi_lo, best_q = std::numeric_limits<double>::infinity(), c = 0, pack = 0, chi = 0;
+    double best_xi = xi_lo, c = 0, pack = 0, chi = 0;
     for (int it = 0; it < 2; ++it) {
       auto q = [&](double lx) { return ozLinear(kk, ss, sp, wgt, end, std::exp(lx), c, pack, chi); };
-      constexpr int kScan = 200;
-      const double a = std::log(xi_lo), b = std::log(xi_hi);
-      int bi = 0;
-      best_q = std::numeric_limits<double>::infinity();
-      for (int s = 0; s <= kScan; ++s) {
-        const double v = q(a + (b - a) * s / kScan);
-        if (v < best_q) {
-          best_q = v;
-          bi = s;
-        }
-      }
-      double lo = a + (b - a) * std::max(0, bi - 1) / kScan, hi = a + (b - a) * std::min(kScan, bi + 1) / kScan;
-      const double gr = 0.5 * (std::sqrt(5.0) - 1.0);
-      double x1 = hi - gr * (hi - lo), x2 = lo + gr * (hi - lo), f1 = q(x1), f2 = q(x2);
-      for (int g = 0; g < 60; ++g) {
-        if (f1 < f2) {
-          hi = x2;
-          x2 = x1;
-          f2 = f1;
-          x1 = hi - gr * (hi - lo);
-          f1 = q(x1);
-        } else {
-          lo = x1;
-          x1 = x2;
-          f1 = f2;
-          x2 = lo + gr * (hi - lo);
-          f2 = q(x2);
-        }
-      }
-      best_xi = std::exp(0.5 * (lo + hi));
+      const study::Minimum1D m = study::minimize1D(q, std::log(xi_lo), std::log(xi_hi), 201, 1e-9);
+      best_xi = std::exp(m.x);
       q(std::log(best_xi));
       for (std::size_t j = 0; j < end; ++j) {
         const double model = c + pack * (sp.empty() ? 0.0 : sp[j]) + chi / (1.0 + kk[j] * kk[j] * best_xi * best_xi);
@@ -252,9 +224,7 @@ void StructureFactorAccumulator::add(const ShellSums& s) {
   particles_.push_back(static_cast<double>(s.particles));
 }
 
-std::size_t StructureFactorAccumulator::blocks() const { return std::min(kMaxBlocks, snapshots()); }
-
-std::size_t StructureFactorAccumulator::blockOf(std::size_t s) const { return s * blocks() / snapshots(); }
+std::size_t StructureFactorAccumulator::blocks() const { return jackknifeBlocks(snapshots()); }
 
 void StructureFactorAccumulator::table(std::size_t leave_out, std::vector<double>& k, std::vector<double>& S,
                                        std::vector<double>& counts, std::vector<double>* S_pack) const {
@@ -263,7 +233,7 @@ void StructureFactorAccumulator::table(std::size_t leave_out, std::vector<double
   counts.assign(shells_, 0.0);
   if (S_pack) S_pack->assign(shells_, 0.0);
   for (std::size_t s = 0; s < snapshots(); ++s) {
-    if (blockOf(s) == leave_out) continue;
+    if (jackknifeBlockOf(s, snapshots()) == leave_out) continue;
     for (std::size_t j = 0; j < shells_; ++j) {
       S[j] += snap_s_[s * shells_ + j];
       k[j] += snap_k_[s * shells_ + j];
@@ -311,7 +281,7 @@ std::string StructureFactorAccumulator::csv() const {
       s1 += v;
       s2 += v * v;
     }
-    const double err = ns >= 2 ? std::sqrt(std::max(0.0, (s2 - s1 * s1 / ns) / (ns - 1)) / ns) : kNaN;
+    const double err = standardErrorOfMean(s1, s2, ns);
     out += fmt::format("{},{},{},{},{}\n", num(k[j]), num(S[j]), num(ns > 0 ? n[j] / ns : kNaN), num(err), num(Sp[j]));
   }
   return out;

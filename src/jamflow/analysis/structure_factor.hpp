@@ -11,7 +11,7 @@
 //       whose second part is ≈ C(0) S(k) for a field smooth on the grain scale; a jammed packing's S(k) rises
 //       from ≈ 0 to ≈ 0.5 over k < 4, which a constant cannot absorb. Weighted least squares with σ_j = S_fit(k_j) / sqrt(vectors_j · snapshots) (|F_k|² of
 //       a Gaussian field is exponentially distributed); (c, χ_m) are linear for fixed ξ, ξ by a scan of ln ξ
-//       and golden section. Window: k_fit = min(k_max, kFitTimesXi / ξ_k), iterated from k_max, so that the
+//       and golden section (study::minimize1D). Window: k_fit = min(k_max, kFitTimesXi / ξ_k), iterated from k_max, so that the
 //       fit sees the plateau and the decay (k ξ up to ~6) at every ξ.
 //   Errors: jackknife over contiguous blocks of snapshots (at most 8 blocks), so that correlated consecutive
 //       snapshots do not shrink the error.
@@ -83,7 +83,6 @@ class StructureFactorAccumulator {
   void load(StateReader& r);
 
  private:
-  std::size_t blockOf(std::size_t snapshot) const;
   double dk_ = 0;
   std::size_t shells_ = 0;
   std::vector<double> snap_s_, snap_k_, snap_n_, snap_p_;  // [snapshot][shell], flattened
