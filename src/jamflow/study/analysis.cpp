@@ -487,8 +487,8 @@ StudyAnalysis analyseStudy(const std::string& dir, const StudySpec& spec) {
   Entry alpha = alpha_s;
   alpha.key = "alpha";
   entries.push_back(alpha);
-  entries.push_back(fitEntry("alpha_k", "xi_k", -1.0, "xi"));
-  entries.push_back(fitEntry("gamma_chi", "chi_m", -1.0, "xi"));
+  entries.push_back(fitEntry("alpha_k", "xi_k", -1.0, "xi_k"));
+  entries.push_back(fitEntry("gamma_chi", "chi_m", -1.0, "chi_m"));
   {
     const ValueError q = ratio({beta.value, beta.err}, {alpha.value, alpha.err});
     Entry z;

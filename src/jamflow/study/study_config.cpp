@@ -264,7 +264,7 @@ StudySpec parseStudy(const std::string& text, const std::string& origin) {
   if (const toml::node* n = st->get("fit")) {
     const auto* t = n->as_table();
     if (!t) throw InputError(fmt::format("{}: study.fit must be a table ([study.fit])", where(origin, *n)));
-    const std::vector<std::string> allowed = {"S", "P", "T", "tau", "D", "xi", "l_c", "min_points"};
+    const std::vector<std::string> allowed = {"S", "P", "T", "tau", "D", "xi", "xi_k", "chi_m", "l_c", "min_points"};
     for (const auto& [k, v] : *t) {
       const std::string key(k.str());
       if (std::find(allowed.begin(), allowed.end(), key) == allowed.end())

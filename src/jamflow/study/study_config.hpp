@@ -14,7 +14,7 @@
 //   lowest_rates = [1e-4, 1e-5]      # per size (or one number): that size runs only rates >= this (default all)
 //   main_size = 80000                # the size of the rate exponents (default: the size with the most rates)
 //   [study.fit]                      # optional rate windows [lo, hi] of the power-law fits, and their minimum
-//   S = [1e-3, 1e-1]                 #   sub-window (keys S P T tau D xi l_c; min_points)
+//   S = [1e-3, 1e-1]                 #   sub-window (keys S P T tau D xi xi_k chi_m l_c; min_points)
 //   [study.fss]                      # optional finite-size-scaling search ranges and bootstrap size
 //   a_range = [-2, 8]  b_range = [0, 8]  bootstrap = 200  rates = [lo, hi]
 //   [study.collapse]                 # optional floors of the C_V and H collapses (fraction of the maximum)
