@@ -333,6 +333,8 @@ int runCommand(const RunOptions& opts) {
   traj.close();
   analysis.writeResults(dir.dir());
   writeFileAtomically(dir.path("summary.json"), json);
+  if (const std::string w = analysis.orderingWarning(); !w.empty())
+    std::fprintf(stderr, "jamflow: warning: %s\n", w.c_str());
   if (!opts.quiet)
     std::fprintf(stderr, "jamflow: done: S = %.5g +- %.2g, P = %.5g +- %.2g, T = %.5g +- %.2g, z = %.4g; %s\n", S.mean,
                  S.err, P.mean, P.err, T.mean, T.err, z.mean, dir.path("summary.json").c_str());

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "jamflow/analysis/order_parameters.hpp"
+#include "jamflow/analysis/snapshot_analysis.hpp"
 #include "jamflow/box.hpp"
 #include "jamflow/config.hpp"
 #include "jamflow/system.hpp"
@@ -323,4 +324,40 @@ TEST(OrderParameters, TimingAtN80000) {
   const double expected = 0.5 * static_cast<double>(n) * (6.0 * phi / kPi) * 4.0 / 3.0 * kPi * 1.2 * 1.2 * 1.2;
   EXPECT_NEAR(static_cast<double>(r.bonds), expected, 0.02 * expected);
   EXPECT_LT(r.q6, 0.05);
+}
+
+TEST(OrderingGuard, FlagsACrystalNotAPacking) {
+  // The guard of a run (SnapshotAnalysis::ordered, summary.json "ordered"): an FCC crystal with random
+  // velocities is ordered, a FIRE packing at φ = 0.639 is not; the summary says which.
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(0.0, 1e-3);
+  auto velocities = [&](std::size_t n) {
+    std::vector<double> v(n);
+    for (double& x : v) x = g(rng);
+    return v;
+  };
+  const Positions crystal = fcc(6);
+  const double L = 6.0 * std::sqrt(2.0);
+  jamflow::analysis::SnapshotAnalysis on_crystal(0.5);
+  for (int s = 0; s < 2; ++s)
+    on_crystal.add(crystal.x, crystal.y, crystal.z, velocities(crystal.size()), velocities(crystal.size()),
+                   velocities(crystal.size()), boxAt(L, 0.0));
+  EXPECT_TRUE(on_crystal.ordered());
+  EXPECT_NE(on_crystal.summaryMembers().find("\"ordered\": true"), std::string::npos);
+
+  Config cfg;
+  cfg.n = 2000;
+  cfg.validate();
+  System sys(cfg);
+  {
+    const Threads t(1);
+    sys.initialiseRandom(99, true);
+  }
+  const Particles& p = sys.particles();
+  jamflow::analysis::SnapshotAnalysis on_packing(0.5);
+  for (int s = 0; s < 2; ++s)
+    on_packing.add(p.x, p.y, p.z, velocities(p.size()), velocities(p.size()), velocities(p.size()), sys.box());
+  EXPECT_FALSE(on_packing.ordered());
+  EXPECT_LT(on_packing.q6().mean, jamflow::analysis::kOrderedQ6 / 3);
+  EXPECT_NE(on_packing.summaryMembers().find("\"ordered\": false"), std::string::npos);
 }

@@ -437,4 +437,12 @@ std::string OnTheFlyAnalysis::summaryJson() const {
   return out;
 }
 
+std::string OnTheFlyAnalysis::orderingWarning() const {
+  const Impl& a = *impl_;
+  if (!a.enabled || !a.snaps.ordered()) return "";
+  return fmt::format("the steady state ordered (Q6 = {:.3f}, layering = {:.3f}; thresholds {} and {}): "
+                     "\"ordered\": true in summary.json, and a study leaves this point out of its fits",
+                     a.snaps.q6().mean, a.snaps.layering().mean, kOrderedQ6, kOrderedLayering);
+}
+
 }  // namespace jamflow

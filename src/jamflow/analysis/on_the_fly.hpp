@@ -32,6 +32,8 @@ class OnTheFlyAnalysis {
   void loadState(const std::vector<double>& state);
   void writeResults(const std::string& dir) const;
   std::string summaryJson() const;
+  // The ordering guard over the measured snapshots (snapshot_analysis.hpp); empty when it did not trip.
+  std::string orderingWarning() const;
 
  private:
   struct Impl;
