@@ -2,6 +2,9 @@
 // one-line errors (exit 2) for missing or corrupt trajectories and for foreign output directories.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdlib>
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -67,7 +70,8 @@ TEST_F(AnalyzeCli, RunWritesDynamicsFiles) {
   for (const char* f : {"vacf.csv", "msd.csv", "hr.csv", "snapshot_first.png", "snapshot_last.png", "summary.json"})
     EXPECT_TRUE(fs::exists(d / f)) << f;
   const std::string s = slurp(d / "summary.json");
-  for (const char* key : {"\"tau\"", "\"tau_int\"", "\"D\"", "\"D_y\"", "\"D_z\"", "\"l_c\"", "\"xi\""})
+  for (const char* key : {"\"tau\"", "\"tau_int\"", "\"D\"", "\"D_y\"", "\"D_z\"", "\"l_c\"", "\"xi\"", "\"xi_k\"",
+                          "\"chi_m\"", "\"q6\"", "\"layering\"", "\"ordered\""})
     EXPECT_NE(s.find(key), std::string::npos) << key;
 }
 
@@ -83,8 +87,7 @@ TEST_F(AnalyzeCli, InPlaceTouchesOnlyItsOwnFiles) {
   EXPECT_EQ(slurp(d / "vacf.csv"), vacf);
   EXPECT_TRUE(fs::exists(d / "analysis.json"));
   EXPECT_TRUE(fs::exists(d / "frame_0003.png"));  // the last frame (4 frames, the first in the warm-up)
-  // The recomputed H(r) equals the run's own (same measured frames, same method).
-  EXPECT_EQ(slurp(d / "hr.csv"), slurp(d / "hr.csv"));
+  // The recomputed H(r) equals the run's own: RecomputedHrMatchesTheRun (into another directory).
 }
 
 TEST_F(AnalyzeCli, RecomputedHrMatchesTheRun) {
@@ -92,8 +95,31 @@ TEST_F(AnalyzeCli, RecomputedHrMatchesTheRun) {
   const Result r = run("analyze --quiet " + d.string() + " -o " + out.string());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(slurp(out / "hr.csv"), slurp(d / "hr.csv"));
+  EXPECT_EQ(slurp(out / "sk.csv"), slurp(d / "sk.csv"));
   const std::string a = slurp(out / "analysis.json");
   EXPECT_NE(a.find("\"frames\": 3"), std::string::npos) << a;
+  // The snapshot members are the run's own (same frames, same code; the trajectory stores the particles in id
+  // order, the run in storage order, so sums differ in the last bits: the OZ fit's χ_m moved by 1e-8).
+  const std::string s = slurp(d / "summary.json");
+  const auto member = [](const std::string& text, const std::string& key) {
+    const auto at = text.find(key);
+    return at == std::string::npos ? std::string() : text.substr(at, text.find('\n', at) - at);
+  };
+  const auto mean = [&](const std::string& text, const std::string& key) {
+    const std::string m = member(text, key);
+    const auto at = m.find("\"mean\": ");
+    return at == std::string::npos ? NAN : std::strtod(m.c_str() + at + 8, nullptr);
+  };
+  for (const char* key : {"\"xi\"", "\"xi_amp\"", "\"xi_zero\"", "\"xi_k\"", "\"chi_m\"", "\"q6\"", "\"layering\""}) {
+    ASSERT_FALSE(member(s, key).empty()) << key;
+    const double want = mean(s, key), got = mean(a, key);
+    if (std::isnan(want)) {
+      EXPECT_TRUE(std::isnan(got)) << key;
+    } else {
+      EXPECT_NEAR(got, want, 1e-6 * std::fabs(want)) << key;
+    }
+  }
+  EXPECT_EQ(member(a, "\"ordered\""), member(s, "\"ordered\""));
   // Rerunning into an earlier analyze output is allowed.
   EXPECT_EQ(run("analyze --quiet " + d.string() + " -o " + out.string()).code, 0);
 }

@@ -191,8 +191,11 @@ TEST(OnTheFly, WarmupSamplesAreIgnoredAndFilesWritten) {
   EXPECT_EQ(h[0][0], 0.0);
   EXPECT_EQ(h[0][2], 400.0);
   const std::string json = a.summaryJson();
-  for (const char* key : {"\"tau\"", "\"tau_int\"", "\"D\"", "\"D_y\"", "\"D_z\"", "\"l_c\"", "\"xi\""})
+  for (const char* key : {"\"tau\"", "\"tau_int\"", "\"D\"", "\"D_y\"", "\"D_z\"", "\"l_c\"", "\"xi\"", "\"xi_amp\"",
+                          "\"xi_k\"", "\"chi_m\"", "\"q6\"", "\"layering\""})
     EXPECT_NE(json.find(std::string(key) + ": {\"mean\": "), std::string::npos) << key;
+  EXPECT_NE(json.find("\"ordered\": false"), std::string::npos);
+  EXPECT_TRUE(fs::exists(d0 / "sk.csv"));
   fs::remove_all(d0);
 }
 
