@@ -152,6 +152,20 @@ TEST(OnTheFly, StateRoundTripIsExact) {
   // The last five values are timings; everything else must be bit-identical.
   ASSERT_GT(sa.size(), 5u);
   EXPECT_EQ(std::memcmp(sa.data(), sb.data(), (sa.size() - 5) * sizeof(double)), 0);
+  // A checkpoint of the previous format (H(r) only) resumes: H(r) keeps its snapshots, S_m(k) and Q6 start
+  // afresh; the H(r) table equals that of the uninterrupted run.
+  OnTheFlyAnalysis old(cfg, sys);
+  old.loadState(a.saveState(true));
+  const std::string js = old.summaryJson();
+  EXPECT_NE(js.find("\"xi_k\": {\"mean\": null"), std::string::npos) << js;
+  EXPECT_NE(js.find("\"q6\": {\"mean\": null"), std::string::npos);
+  EXPECT_NE(js.find("\"hr_snapshots\": 6"), std::string::npos) << js;
+  for (int s = 0; s < 40; ++s) {
+    sys.step(false);
+    old.sample(sys, true);
+  }
+  old.snapshot(sys, true);
+  EXPECT_EQ(old.summaryJson().find("\"q6\": {\"mean\": null"), std::string::npos);
   // Bad states are rejected with an InputError.
   std::vector<double> bad = mid;
   bad.resize(bad.size() / 2);

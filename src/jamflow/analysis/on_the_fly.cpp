@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -46,6 +47,7 @@ constexpr int kPr = 8;       // MSD correlator points per level
 constexpr int kBlocks = 8;   // time blocks for the jackknife
 constexpr double kSlabHalfThickness = 1.5;
 constexpr std::uint64_t kStateMagic = 0x4a464f5446310004ULL;  // "JFOTF1", version 4
+constexpr std::uint64_t kStateMagicV3 = 0x4a464f5446310003ULL;  // version 3: H(r) only (SnapshotAnalysis)
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // CPU time of the calling thread (unlike wall time, not inflated when a loaded machine deschedules it).
@@ -322,11 +324,11 @@ void OnTheFlyAnalysis::snapshot(const System& sys, bool measuring) {
   a.snapshot_calls += 1;
 }
 
-std::vector<double> OnTheFlyAnalysis::saveState() const {
+std::vector<double> OnTheFlyAnalysis::saveState(bool format3) const {
   const Impl& a = *impl_;
   if (!a.enabled) return {};
   StateWriter w;
-  w.u64(kStateMagic);
+  w.u64(format3 ? kStateMagicV3 : kStateMagic);
   w.u64(a.n);
   w.u64(a.K);
   w.u64(static_cast<std::uint64_t>(a.vcorr.levels()));
@@ -344,7 +346,11 @@ std::vector<double> OnTheFlyAnalysis::saveState() const {
   w.vec(a.vcnt);
   w.vec(a.rsum);
   w.vec(a.rcnt);
-  a.snaps.save(w);
+  if (format3) {
+    a.snaps.saveHrOnly(w);
+  } else {
+    a.snaps.save(w);
+  }
   saveSlab(w, a.first);
   saveSlab(w, a.last);
   for (double v : {a.sample_seconds, a.sample_cpu_seconds, a.sample_calls, a.snapshot_seconds, a.snapshot_calls})
@@ -357,7 +363,8 @@ void OnTheFlyAnalysis::loadState(const std::vector<double>& state) {
   if (!a.enabled || state.empty()) return;  // empty: a checkpoint written without this module
   a.order_version = UINT64_MAX;             // verify the tracer slots at the next sample
   StateReader r(state);
-  if (r.u64() != kStateMagic) StateReader::fail("unknown format version");
+  const std::uint64_t magic = r.u64();
+  if (magic != kStateMagic && magic != kStateMagicV3) StateReader::fail("unknown format version");
   if (r.u64() != a.n || r.u64() != a.K) StateReader::fail("particle or tracer count differs from the run");
   const auto lv = static_cast<int>(r.u64()), lr = static_cast<int>(r.u64());
   // The correlators' depth is fixed when a run starts; a resumed run keeps it even if run.strain grew.
@@ -379,7 +386,15 @@ void OnTheFlyAnalysis::loadState(const std::vector<double>& state) {
   if (a.vcnt.size() % a.vslots() != 0 || a.vsum.size() != 3 * a.vcnt.size() ||
       a.rcnt.size() != a.blocks() * a.rslots() || a.rsum.size() != 3 * a.rcnt.size() || a.block_len < 1)
     StateReader::fail("correlator sums are inconsistent");
-  a.snaps.load(r);
+  if (magic == kStateMagicV3) {
+    a.snaps.loadHrOnly(r);
+    if (a.snaps.snapshots() > 0)
+      std::fprintf(stderr, "jamflow: note: checkpoint from an older jamflow: its %zu snapshot(s) enter H(r) and xi; "
+                           "S_m(k), Q6 and the layering use the snapshots from here on\n",
+                   a.snaps.snapshots());
+  } else {
+    a.snaps.load(r);
+  }
   loadSlab(r, a.first);
   loadSlab(r, a.last);
   a.sample_seconds = r.num();

@@ -28,7 +28,9 @@ class OnTheFlyAnalysis {
   // Whether sample() at step `step` takes a sample (it reads through System::Reader: no settled state needed).
   bool samplesAt(std::int64_t step, bool measuring) const;
   void snapshot(const System& sys, bool measuring);
-  std::vector<double> saveState() const;
+  // format3: the layout of the previous format (H(r) without S_m(k) and order parameters), for the test that
+  // such checkpoints still resume.
+  std::vector<double> saveState(bool format3 = false) const;
   void loadState(const std::vector<double>& state);
   void writeResults(const std::string& dir) const;
   std::string summaryJson() const;

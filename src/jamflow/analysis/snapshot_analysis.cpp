@@ -42,15 +42,15 @@ ValueError SnapshotAnalysis::q6() const { return meanError(q6_); }
 ValueError SnapshotAnalysis::layering() const { return meanError(layering_); }
 
 bool SnapshotAnalysis::ordered() const {
-  return snapshots() > 0 && (q6().mean > kOrderedQ6 || layering().mean > kOrderedLayering);
+  return !q6_.empty() && (q6().mean > kOrderedQ6 || layering().mean > kOrderedLayering);
 }
 
 std::string SnapshotAnalysis::summaryMembers() const {
-  const bool any = snapshots() > 0;
+  const bool any = snapshots() > 0, any_k = !q6_.empty();
   const ValueError nan{NAN, NAN};
   const ValueError xi = any ? hr_.xi() : nan, amp = any ? hr_.xiAmplitude() : nan, xi0 = any ? hr_.xiZero() : nan;
-  const XiChi k = any ? sk_.estimate() : XiChi{NAN, NAN, NAN, NAN};
-  const ValueError q = any ? q6() : nan, l = any ? layering() : nan;
+  const XiChi k = any_k ? sk_.estimate() : XiChi{NAN, NAN, NAN, NAN};
+  const ValueError q = any_k ? q6() : nan, l = any_k ? layering() : nan;
   return member("xi", xi.mean, xi.err) + member("xi_amp", amp.mean, amp.err) + member("xi_zero", xi0.mean, xi0.err) +
          member("xi_k", k.xi, k.xi_err) + member("chi_m", k.chi, k.chi_err) + member("q6", q.mean, q.err) +
          member("layering", l.mean, l.err) + fmt::format("\"ordered\": {},\n  ", ordered() ? "true" : "false");
@@ -65,6 +65,7 @@ void SnapshotAnalysis::writeFiles(const std::string& dir) const {
 
 void SnapshotAnalysis::save(StateWriter& w) const {
   hr_.save(w);
+  w.u64(hr_only_);
   sk_.save(w);
   w.vec(q6_);
   w.vec(layering_);
@@ -72,10 +73,20 @@ void SnapshotAnalysis::save(StateWriter& w) const {
 
 void SnapshotAnalysis::load(StateReader& r) {
   hr_.load(r);
+  hr_only_ = r.u64();
   sk_.load(r);
   r.vec(q6_);
   r.vec(layering_);
-  if (q6_.size() != hr_.snapshots() || layering_.size() != q6_.size()) StateReader::fail("order parameters are inconsistent");
+  if (q6_.size() + hr_only_ != hr_.snapshots() || layering_.size() != q6_.size() || sk_.snapshots() != q6_.size())
+    StateReader::fail("order parameters are inconsistent");
+}
+
+void SnapshotAnalysis::loadHrOnly(StateReader& r) {
+  hr_.load(r);
+  hr_only_ = hr_.snapshots();
+  sk_ = StructureFactorAccumulator();
+  q6_.clear();
+  layering_.clear();
 }
 
 }  // namespace jamflow::analysis

@@ -44,11 +44,17 @@ class SnapshotAnalysis {
 
   void save(StateWriter& w) const;
   void load(StateReader& r);
+  // A checkpoint of format 3 (before S_m(k) and the order parameters) holds H(r) only: those snapshots enter
+  // H(r) and ξ; S_m(k), Q6 and the layering start with the snapshots after the resume.
+  void loadHrOnly(StateReader& r);
+  void saveHrOnly(StateWriter& w) const { hr_.save(w); }  // format 3, for the tests of loadHrOnly
+  std::size_t snapshotsWithoutOrder() const { return hr_only_; }
 
  private:
   HrAccumulator hr_;
   StructureFactorAccumulator sk_;
   std::vector<double> q6_, layering_;
+  std::size_t hr_only_ = 0;  // leading snapshots restored from a format-3 checkpoint (H(r) only)
 };
 
 }  // namespace jamflow::analysis
