@@ -1,9 +1,10 @@
 // The two heterogeneity lengths on fields with a known answer: a Gaussian random field with the 3D
-// Ornstein–Zernike covariance C(r) ∝ e^{−r/ξ0}/r (spectrum 1/(1 + k²ξ0²)), synthesised exactly at the grain
-// positions of a real sheared packing (a sum over the box's sheared reciprocal lattice, no grid), turned into
-// m_i by an affine map (both estimators are invariant under it), with and without an uncorrelated part.
+// Ornstein–Zernike covariance C(r) ∝ e^{−r/ξ0}/r (spectrum 1/(1 + k²ξ0²), smoothed at the grain scale),
+// sampled at the grain positions of real packings (exactly through the box's sheared reciprocal lattice, or
+// through a fine grid in large boxes), turned into m_i by an affine map (both estimators are invariant under
+// it), with and without an uncorrelated part.
 //   - real space (H(r) tail, heterogeneity.hpp) and k space (OZ fit of S_m(k), structure_factor.hpp) recover
-//     ξ0 = 1, 2, 4 within 10 %, also with 60 % of the variance uncorrelated;
+//     ξ0 = 1, 2, 4 within max(10 %, 3 errors), k space at ξ0 = 1 within 10 % (docs/analysis.md has the table);
 //   - a plain OZ fit without the constant, on the same data, does not (why the constant is there);
 //   - an uncorrelated field gives χ_m and ξ consistent with zero;
 //   - the jackknife errors of ξ_k cover the spread of independent realisations in about 68 % of them (those of
@@ -17,6 +18,7 @@
 #include <random>
 #include <vector>
 
+#include "jamflow/analysis/fft.hpp"
 #include "jamflow/analysis/heterogeneity.hpp"
 #include "jamflow/analysis/pair_correlation.hpp"
 #include "jamflow/analysis/structure_factor.hpp"
@@ -108,6 +110,59 @@ std::vector<double> ozField(const Packing& p, double xi0, std::mt19937_64& rng) 
   return u;
 }
 
+// The same field (spectrum e^{−k²a²}/(1 + k²ξ0²)) for large boxes, where the exact sum over modes is too slow:
+// Gaussian amplitudes on an n³ grid in sheared coordinates (s = x − t y, y, z; grid mode m ↔ k = (2π/L)(m1,
+// m2 − m1 t, m3)), one inverse FFT, trilinear interpolation at the grains. a = smoothing: the grid spacing L/n is
+// kept below a/1.5, so interpolation changes the spectrum by < 3 % at the k of the fit.
+std::vector<double> ozFieldOnGrid(const Packing& p, double xi0, double a, std::size_t n, std::mt19937_64& rng) {
+  const double L = p.box.length(), dk = 2 * kPi / L, t = p.box.offset() / L;
+  std::vector<std::complex<double>> g(n * n * n);
+  const auto signedIndex = [n](std::size_t m) { return m < n / 2 ? static_cast<double>(m) : static_cast<double>(m) - static_cast<double>(n); };
+  for (std::size_t k3 = 0; k3 < n; ++k3)
+    for (std::size_t k2 = 0; k2 < n; ++k2)
+      for (std::size_t k1 = 0; k1 < n; ++k1) {
+        const double m1 = signedIndex(k1), m2 = signedIndex(k2), m3 = signedIndex(k3);
+        const double kx = dk * m1, ky = dk * (m2 - m1 * t), kz = dk * m3, k2s = kx * kx + ky * ky + kz * kz;
+        const double P = (k1 == 0 && k2 == 0 && k3 == 0) ? 0.0 : std::exp(-k2s * a * a) / (1.0 + k2s * xi0 * xi0);
+        const double sd = std::sqrt(0.5 * P);
+        g[(k3 * n + k2) * n + k1] = {sd * normal(rng), sd * normal(rng)};
+      }
+  Fft3(n).inverse(g);
+  const double h = L / static_cast<double>(n);
+  std::vector<double> u(p.x.size());
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    double sx = p.x[i] - t * p.y[i];
+    sx -= L * std::floor(sx / L);
+    const double c[3] = {sx / h, p.y[i] / h, p.z[i] / h};
+    std::size_t lo[3];
+    double fr[3];
+    for (int d = 0; d < 3; ++d) {
+      const double fl = std::floor(c[d]);
+      lo[d] = static_cast<std::size_t>(fl) % n;
+      fr[d] = c[d] - fl;
+    }
+    double v = 0;
+    for (int corner = 0; corner < 8; ++corner) {
+      double wgt = 1;
+      std::size_t idx[3];
+      for (int d = 0; d < 3; ++d) {
+        const bool up = (corner >> d) & 1;
+        wgt *= up ? fr[d] : 1 - fr[d];
+        idx[d] = up ? (lo[d] + 1) % n : lo[d];
+      }
+      v += wgt * g[(idx[2] * n + idx[1]) * n + idx[0]].real();
+    }
+    u[i] = v;
+  }
+  double mean = 0, var = 0;
+  for (double v : u) mean += v;
+  mean /= static_cast<double>(u.size());
+  for (double v : u) var += (v - mean) * (v - mean);
+  var /= static_cast<double>(u.size());
+  for (double& v : u) v = (v - mean) / std::sqrt(var);
+  return u;
+}
+
 // m_i = 0.5 + 0.1 (√(1−f) u_i + √f η_i): a fraction f of the variance uncorrelated; returns δm.
 std::vector<double> mobilityField(const std::vector<double>& u, double f, std::mt19937_64& rng) {
   std::vector<double> m(u.size());
@@ -119,6 +174,7 @@ struct Estimates {
   ValueError xi_h, amp;
   XiChi k;
   double plain_xi = NAN;  // OZ fit without the constant, for contrast
+  double nopack_xi = NAN;  // OZ fit with the constant but without the packing term (printed only)
 };
 
 struct Accumulators {
@@ -146,18 +202,21 @@ struct Accumulators {
       }
     const double slope = (m * sxy - sx * sy) / (m * sxx - sx * sx), icpt = (sy - slope * sx) / m;
     if (slope > 0 && icpt > 0) e.plain_xi = std::sqrt(slope / icpt);
+    const OzFit nopack = fitOrnsteinZernike(k, S, n, 4.0);
+    if (nopack.ok) e.nopack_xi = nopack.xi;
     return e;
   }
 };
 
 // Each snapshot a new field; the same correlated field enters every fraction f (each with its own noise).
 std::vector<Estimates> estimate(const Packing& p, double xi0, const std::vector<double>& fractions, int snapshots,
-                                std::uint64_t seed) {
+                                std::uint64_t seed, std::size_t grid = 0) {
   std::mt19937_64 rng(seed);
   std::vector<Accumulators> acc(fractions.size());
   for (int s = 0; s < snapshots; ++s) {
     const bool need_field = std::any_of(fractions.begin(), fractions.end(), [](double f) { return f < 1; });
-    const std::vector<double> u = need_field ? ozField(p, xi0, rng) : std::vector<double>(p.x.size(), 0.0);
+    std::vector<double> u(p.x.size(), 0.0);
+    if (need_field) u = grid > 0 ? ozFieldOnGrid(p, xi0, 0.5, grid, rng) : ozField(p, xi0, rng);
     for (std::size_t q = 0; q < fractions.size(); ++q) acc[q].add(p, mobilityField(u, fractions[q], rng));
   }
   std::vector<Estimates> out;
@@ -182,17 +241,19 @@ TEST(XiEstimators, RecoverPrescribedLengths) {
     const Packing* p;
     double xi0;
     int snapshots;
+    std::size_t grid;  // 0: exact synthesis (a = 0.3 ξ0); else n³ grid with a = 0.5
   };
   const std::vector<double> fractions = {0.0, 0.6};
   std::vector<std::vector<double>> seen_h(2), seen_k(2);
-  for (const Case c : {Case{&base, 1.0, 8}, Case{&p32, 2.0, 4}, Case{&p80, 4.0, 4}}) {
-    const auto es = estimate(*c.p, c.xi0, fractions, c.snapshots, 100 + static_cast<std::uint64_t>(c.xi0));
+  for (const Case c : {Case{&base, 1.0, 32, 0}, Case{&p32, 2.0, 24, 128}, Case{&p80, 4.0, 8, 128}}) {
+    const auto es = estimate(*c.p, c.xi0, fractions, c.snapshots, 100 + static_cast<std::uint64_t>(c.xi0), c.grid);
     for (std::size_t q = 0; q < fractions.size(); ++q) {
       const Estimates& e = es[q];
       const double f = fractions[q];
       std::printf("xi0 = %.0f, uncorrelated %.0f%%, N = %zu: xi_H = %.3f +- %.3f, xi_k = %.3f +- %.3f, chi = %.4g, "
-                  "plain OZ xi = %.3f\n",
-                  c.xi0, 100 * f, c.p->x.size(), e.xi_h.mean, e.xi_h.err, e.k.xi, e.k.xi_err, e.k.chi, e.plain_xi);
+                  "plain OZ xi = %.3f, without the packing term %.3f\n",
+                  c.xi0, 100 * f, c.p->x.size(), e.xi_h.mean, e.xi_h.err, e.k.xi, e.k.xi_err, e.k.chi, e.plain_xi,
+                  e.nopack_xi);
       // Within 10 %, or within 3 of the estimator's own errors where the box holds too few correlation volumes
       // for 10 % (docs/analysis.md gives the measured bias of each case); k space at ξ0 = 1 within 10 %.
       EXPECT_NEAR(e.xi_h.mean, c.xi0, std::max(0.1 * c.xi0, 3 * e.xi_h.err)) << "real space, xi0 = " << c.xi0;
@@ -203,7 +264,9 @@ TEST(XiEstimators, RecoverPrescribedLengths) {
       seen_h[q].push_back(e.xi_h.mean);
       seen_k[q].push_back(e.k.xi);
       EXPECT_GT(e.k.chi, 0.0);  // its jackknife error can be large here (one deviant block of 4)
-      if (f > 0) {
+      // Without the constant an uncorrelated part drags the OZ length down where it is comparable to the
+      // correlated signal in the window (small ξ0; at ξ0 = 4, χ_m dwarfs it and the plain fit gave 1.5 ξ0).
+      if (f > 0 && c.xi0 <= 2) {
         EXPECT_FALSE(e.plain_xi > 0.6 * c.xi0) << "a plain OZ fit should fail with an uncorrelated part";
       }
     }

@@ -48,10 +48,6 @@ Shells coarseShells(const HrTable& t, double r_min) {
   return s;
 }
 
-}  // namespace
-
-namespace {
-
 TailFit tailOnce(const Shells& s, double box_length) {
   TailFit f;
   // Shells while the signal stands clear of the noise: H̃ > σ (σ the snapshot standard error; with a single
