@@ -3,8 +3,9 @@
 
     python3 scripts/local-slopes.py DIR/summary.csv S P T D_y xi_k
 
-Ordered points (ordered = 1) and missing values are skipped. Errors are propagated from the point errors
-(columns <q>_err) where present, as independent."""
+Ordered points (ordered = 1) and missing values are skipped; seeds at the same (N, rate) are averaged first
+(error sqrt(sum err^2)/k). Errors are propagated from the point errors (columns <q>_err) where present, as
+independent."""
 import csv
 import math
 import sys
@@ -25,8 +26,16 @@ def main():
     for q in sys.argv[2:]:
         print(f"# {q}: local slope between neighbouring rates (rate_hi -> rate_lo)")
         for n in sorted({int(r["N"]) for r in rows}):
-            pts = sorted(((num(r, "rate"), num(r, q), num(r, q + "_err")) for r in rows
-                          if int(r["N"]) == n and num(r, "ordered") != 1 and num(r, q) > 0), reverse=True)
+            by_rate = {}
+            for r in rows:
+                if int(r["N"]) == n and num(r, "ordered") != 1 and num(r, q) > 0:
+                    by_rate.setdefault(num(r, "rate"), []).append((num(r, q), num(r, q + "_err")))
+            pts = []
+            for rate, vals in sorted(by_rate.items(), reverse=True):
+                k = len(vals)
+                errs = [e for _, e in vals if e > 0]
+                pts.append((rate, sum(v for v, _ in vals) / k,
+                            math.sqrt(sum(e * e for e in errs)) / k if len(errs) == k else math.nan))
             out = []
             for (x1, y1, e1), (x2, y2, e2) in zip(pts, pts[1:]):
                 d = math.log(x1 / x2)
