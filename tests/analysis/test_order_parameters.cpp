@@ -256,23 +256,28 @@ TEST(OrderParameters, SameBitsForAnyThreadCount) {
 // packing). Measured for FIRE packings at φ = 0.639: N = 4000, seeds 1–12: layering 0.023–0.056 (seed 6 above
 // 0.05), Q6 0.011–0.024; N = 8000, seeds 1–16: layering 0.013–0.049, Q6 0.009–0.019. So layering < 0.05 holds
 // here for this seed (2024: 0.0385), not for every amorphous packing of this size; Q6 < 0.1 has a wide margin.
-TEST(OrderParameters, RandomDensePackingIsAmorphous) {
+// A FIRE-relaxed random packing at φ = 0.639. One thread: FIRE's many short parallel regions crawl when the
+// cores are shared (10 s instead of 0.3 s with 2 threads beside a running campaign); the packing is the same
+// for any thread count.
+System firePacking(std::int64_t n, std::uint64_t seed) {
   Config cfg;
-  cfg.n = 4000;
+  cfg.n = n;
   cfg.phi = 0.639;
   cfg.validate();
   System sys(cfg);
-  {
-    // One thread: FIRE's many short parallel regions crawl when the cores are shared (10 s instead of 0.3 s
-    // with 2 threads beside a running campaign); the packing is the same for any thread count.
-    const Threads t(1);
-    sys.initialiseRandom(2024, true);
-  }
+  const Threads t(1);
+  sys.initialiseRandom(seed, true);
+  return sys;
+}
+
+TEST(OrderParameters, RandomDensePackingIsAmorphous) {
+  const System sys = firePacking(4000, 2024);
+  const double phi = 0.639;
   const Particles& part = sys.particles();
   const OrderParameters r = orderParameters(part.x, part.y, part.z, sys.box());
   std::printf("random packing N=%zu phi=%.3f L=%.4f: Q6 = %.5f, bonds = %zu (%.2f per particle), layering = %.5f at "
               "spacing %.4f\n",
-              part.size(), cfg.phi, sys.box().length(), r.q6, r.bonds, 2.0 * static_cast<double>(r.bonds) / 4000.0,
+              part.size(), phi, sys.box().length(), r.q6, r.bonds, 2.0 * static_cast<double>(r.bonds) / 4000.0,
               r.layering, r.layer_spacing);
   EXPECT_GT(r.bonds, 4000u * 3) << "a dense packing has more than 6 neighbours within 1.2 d";
   EXPECT_LT(r.q6, 0.1);
@@ -345,14 +350,7 @@ TEST(OrderingGuard, FlagsACrystalNotAPacking) {
   EXPECT_TRUE(on_crystal.ordered());
   EXPECT_NE(on_crystal.summaryMembers().find("\"ordered\": true"), std::string::npos);
 
-  Config cfg;
-  cfg.n = 2000;
-  cfg.validate();
-  System sys(cfg);
-  {
-    const Threads t(1);
-    sys.initialiseRandom(99, true);
-  }
+  const System sys = firePacking(2000, 99);
   const Particles& p = sys.particles();
   jamflow::analysis::SnapshotAnalysis on_packing(0.5);
   for (int s = 0; s < 2; ++s)
