@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <functional>
 #include <utility>
 
@@ -228,6 +229,7 @@ void writePayload(Writer& w, System& sys, const RunState& run) {
   w.pod(run.frames);
   w.pod(run.wall_seconds);
   w.vec(run.analysis);
+  w.pod(static_cast<std::uint64_t>(run.thermo_without_order ? 1 : 0));
 }
 
 std::string header(std::uint64_t payload, std::uint32_t crc) {
@@ -325,6 +327,19 @@ void readPayload(Reader& r, System& sys, RunState& run) {
   sys.neighborList().noteRadii(sys.particles());
   run.start_strain = r.pod<double>();
   r.vec(run.samples);
+  if (r.version <= 2) {  // samples without q6 and layering: widen them (NaN), keep thermo.csv's old columns
+    const std::size_t old_fields = ThermoSample::kFieldsWithoutOrder;
+    if (run.samples.size() % old_fields != 0) r.fail("thermo sample block has a wrong length");
+    std::vector<double> wide;
+    wide.reserve(run.samples.size() / old_fields * ThermoSample::kFields);
+    for (std::size_t i = 0; i < run.samples.size(); i += old_fields) {
+      wide.insert(wide.end(), run.samples.begin() + static_cast<std::ptrdiff_t>(i),
+                  run.samples.begin() + static_cast<std::ptrdiff_t>(i + old_fields));
+      wide.insert(wide.end(), ThermoSample::kFields - old_fields, std::numeric_limits<double>::quiet_NaN());
+    }
+    run.samples.swap(wide);
+    run.thermo_without_order = true;
+  }
   if (run.samples.size() % ThermoSample::kFields != 0) r.fail("thermo sample block has a wrong length");
   run.layer_sum = r.pod<std::array<double, kLayers>>();
   run.layer_samples = r.pod<double>();
@@ -332,6 +347,7 @@ void readPayload(Reader& r, System& sys, RunState& run) {
   run.frames = r.pod<std::uint64_t>();
   run.wall_seconds = r.pod<double>();
   r.vec(run.analysis);
+  if (r.version >= 3) run.thermo_without_order = r.pod<std::uint64_t>() != 0;
   if (r.pos != r.size) r.fail("trailing bytes after the payload");
 }
 

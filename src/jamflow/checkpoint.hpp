@@ -26,10 +26,12 @@ struct RunState {
   std::uint64_t frames = 0;             // trajectory frames written
   double wall_seconds = 0.0;
   std::vector<double> analysis;         // opaque state of on-the-fly analysis
+  bool thermo_without_order = false;    // thermo.csv was begun without the q6, layering columns (format ≤ 2)
 };
 
-// 1: first format; 2: adds the neighbour list's near prefix (counts, travel, strain at the partition).
-constexpr std::uint32_t kCheckpointVersion = 2;
+// 1: first format; 2: adds the neighbour list's near prefix (counts, travel, strain at the partition);
+// 3: thermo samples gain q6 and layering (20 values), and a flag for thermo.csv files begun without them.
+constexpr std::uint32_t kCheckpointVersion = 3;
 
 std::string serializeCheckpoint(System& sys, const RunState& run);
 // Streams the checkpoint to `path` crash-safely (temporary file, fsync, rename) without an in-memory copy.

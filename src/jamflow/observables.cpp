@@ -9,25 +9,28 @@
 namespace jamflow {
 
 std::array<double, ThermoSample::kFields> ThermoSample::asArray() const {
-  return {step, time, strain, S, P, T, z, S_kin, S_el, S_dash, P_kin, P_el, P_dash, elastic_energy, shear_power,
-          dissipation, profile_deviation, measuring};
+  return {step,  time,  strain, S,     P,     T,           z,           S_kin,           S_el,      S_dash,
+          P_kin, P_el,  P_dash, elastic_energy, shear_power, dissipation, profile_deviation, measuring, q6, layering};
 }
 
 ThermoSample ThermoSample::fromArray(const double* a) {
-  return {a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15],
-          a[16], a[17]};
+  return {a[0],  a[1],  a[2],  a[3],  a[4],  a[5],  a[6],  a[7],  a[8],  a[9],
+          a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19]};
 }
 
-std::string ThermoSample::csvHeader() {
-  return "step,time,strain,S,P,T,z,S_kin,S_el,S_dash,P_kin,P_el,P_dash,E_el,power_shear,power_diss,"
-         "profile_dev,measuring\n";
+std::string ThermoSample::csvHeader(bool with_order) {
+  return std::string("step,time,strain,S,P,T,z,S_kin,S_el,S_dash,P_kin,P_el,P_dash,E_el,power_shear,power_diss,"
+                     "profile_dev,measuring") +
+         (with_order ? ",q6,layering\n" : "\n");
 }
 
-std::string ThermoSample::csvRow() const {
+std::string ThermoSample::csvRow(bool with_order) const {
+  auto order = [](double v) { return std::isfinite(v) ? fmt::format("{:.6f}", v) : std::string("nan"); };
   return fmt::format("{:.0f},{:.10g},{:.10g},{:.12e},{:.12e},{:.12e},{:.8f},{:.12e},{:.12e},{:.12e},{:.12e},{:.12e},"
-                     "{:.12e},{:.12e},{:.12e},{:.12e},{:.6e},{:.0f}\n",
+                     "{:.12e},{:.12e},{:.12e},{:.12e},{:.6e},{:.0f}{}\n",
                      step, time, strain, S, P, T, z, S_kin, S_el, S_dash, P_kin, P_el, P_dash, elastic_energy,
-                     shear_power, dissipation, profile_deviation, measuring);
+                     shear_power, dissipation, profile_deviation, measuring,
+                     with_order ? fmt::format(",{},{}", order(q6), order(layering)) : std::string());
 }
 
 double profileDeviation(const std::array<double, kLayers>& layer_vx, double rate, double L) {

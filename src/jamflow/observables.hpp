@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -24,12 +25,18 @@ struct ThermoSample {
   double shear_power, dissipation;
   double profile_deviation;
   double measuring;  // 1 inside the measured window, 0 during warm-up
+  // Ordering monitor (order_parameters.hpp), on the rows the run driver picks (orderRow); NaN on the others.
+  double q6 = std::numeric_limits<double>::quiet_NaN();
+  double layering = std::numeric_limits<double>::quiet_NaN();
 
-  static constexpr int kFields = 18;
+  static constexpr int kFields = 20;
+  static constexpr int kFieldsWithoutOrder = 18;  // checkpoint format ≤ 2
   std::array<double, kFields> asArray() const;
   static ThermoSample fromArray(const double* a);
-  static std::string csvHeader();
-  std::string csvRow() const;
+  // with_order = false: the columns before q6 and layering existed (a run resumed from such a checkpoint keeps
+  // its thermo.csv consistent).
+  static std::string csvHeader(bool with_order = true);
+  std::string csvRow(bool with_order = true) const;
 };
 
 constexpr int kLayers = 10;

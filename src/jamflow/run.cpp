@@ -13,6 +13,7 @@
 #include <optional>
 
 #include "jamflow/analysis/on_the_fly.hpp"
+#include "jamflow/analysis/order_parameters.hpp"
 #include "jamflow/checkpoint.hpp"
 #include "jamflow/errors.hpp"
 #include "jamflow/files.hpp"
@@ -197,6 +198,13 @@ int runCommand(const RunOptions& opts) {
   const std::int64_t warmup_steps = stepsFor(cfg.warmup_strain, cfg);
   const std::int64_t total_steps = warmup_steps + stepsFor(cfg.strain, cfg);
   const std::int64_t thermo_every = std::max<std::int64_t>(1, stepsFor(cfg.thermo_every, cfg));
+  // The ordering monitor (Q6, layering: ~28 ms at N = 80000) on the thermo rows every kOrderStrain of strain, and
+  // never more often than every kOrderMinSteps steps (≤ 1 % of the step time): enough to see ordering, which
+  // takes strain units.
+  constexpr double kOrderStrain = 0.1;
+  constexpr std::int64_t kOrderMinSteps = 2000;
+  const std::int64_t order_wanted = std::max(stepsFor(kOrderStrain, cfg), kOrderMinSteps);
+  const std::int64_t order_every = thermo_every * ((order_wanted + thermo_every - 1) / thermo_every);
   const std::int64_t checkpoint_every = cfg.checkpoint_every > 0 ? std::max<std::int64_t>(1, stepsFor(cfg.checkpoint_every, cfg)) : 0;
   const std::int64_t snapshot_every = cfg.snapshot_every > 0 ? std::max<std::int64_t>(1, stepsFor(cfg.snapshot_every, cfg)) : 0;
   const double run_rate_dt = cfg.rate * cfg.dt;
@@ -222,14 +230,20 @@ int runCommand(const RunOptions& opts) {
   auto sampleNow = [&](const ContactMeasures& m) {
     const std::int64_t s = sys.stepCount();
     const bool measuring = s > warmup_steps;
-    const ThermoSample ts = measureThermo(sys, m, static_cast<double>(s) * run_rate_dt, measuring, layers);
+    ThermoSample ts = measureThermo(sys, m, static_cast<double>(s) * run_rate_dt, measuring, layers);
+    if (s % order_every == 0) {
+      const Particles& p = sys.particles();
+      const analysis::OrderParameters o = analysis::orderParameters(p.x, p.y, p.z, sys.box());
+      ts.q6 = o.q6;
+      ts.layering = o.layering;
+    }
     const auto arr = ts.asArray();
     state.samples.insert(state.samples.end(), arr.begin(), arr.end());
     if (measuring) {
       for (int l = 0; l < kLayers; ++l) state.layer_sum[l] += layers[l];
       state.layer_samples += 1.0;
     }
-    thermo.append(ts.csvRow());
+    thermo.append(ts.csvRow(!state.thermo_without_order));
     sys.checkHealth(m.max_overlap);
   };
 

@@ -73,6 +73,25 @@ TEST_F(AnalyzeCli, RunWritesDynamicsFiles) {
   for (const char* key : {"\"tau\"", "\"tau_int\"", "\"D\"", "\"D_y\"", "\"D_z\"", "\"l_c\"", "\"xi\"", "\"xi_k\"",
                           "\"chi_m\"", "\"q6\"", "\"layering\"", "\"ordered\""})
     EXPECT_NE(s.find(key), std::string::npos) << key;
+  // The ordering monitor in thermo.csv: q6 and layering on the first row and every order interval, nan between.
+  std::istringstream thermo(slurp(d / "thermo.csv"));
+  std::string line;
+  std::getline(thermo, line);
+  EXPECT_EQ(line.substr(line.size() - 12), ",q6,layering");
+  int finite = 0, rows = 0;
+  while (std::getline(thermo, line)) {
+    const auto c2 = line.rfind(','), c1 = line.rfind(',', c2 - 1);
+    const std::string q6 = line.substr(c1 + 1, c2 - c1 - 1);
+    ++rows;
+    if (q6 == "nan") continue;
+    ++finite;
+    EXPECT_LT(std::strtod(q6.c_str(), nullptr), 0.15) << line;
+    if (rows == 1) {
+      EXPECT_GT(std::strtod(q6.c_str(), nullptr), 0.0);
+    }
+  }
+  EXPECT_GE(finite, 1);
+  EXPECT_LT(finite, rows);
 }
 
 TEST_F(AnalyzeCli, InPlaceTouchesOnlyItsOwnFiles) {

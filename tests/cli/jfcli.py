@@ -141,7 +141,7 @@ def fresh_dir(path):
 # ---- checkpoint format (src/jamflow/checkpoint.hpp) ----
 #   magic "JAMFLOWC" | u32 version | u32 reserved | u64 payload bytes | u32 CRC-32 | payload
 HEADER = 28
-CHECKPOINT_VERSION = 2  # kCheckpointVersion
+CHECKPOINT_VERSION = 3  # kCheckpointVersion
 
 
 def checkpoint_valid(data):

@@ -2,9 +2,12 @@
 // box strain, step count, neighbour list), continuing both gives identical trajectories and forces (boundary and
 // SLLOD driving), writeCheckpointFile streams the same bytes, and damaged files are refused with an InputError.
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -76,6 +79,7 @@ RunState sampleRunState(const Config& cfg) {
   run.frames = 9;
   run.wall_seconds = 3.25;
   run.analysis = {1.0, -2.5, 1e-300};
+  run.thermo_without_order = true;  // the flag round-trips too
   return run;
 }
 
@@ -115,6 +119,7 @@ TEST_P(CheckpointRoundTrip, BitForBitAndContinuesIdentically) {
   EXPECT_EQ(back.thermo_bytes, run.thermo_bytes);
   EXPECT_EQ(back.frames, run.frames);
   EXPECT_EQ(back.wall_seconds, run.wall_seconds);
+  EXPECT_EQ(back.thermo_without_order, run.thermo_without_order);
   EXPECT_TRUE(bitEqual(back.analysis, run.analysis));
   // Serialising the restored system gives the same bytes, and so does the streamed file writer.
   EXPECT_EQ(serializeCheckpoint(b, back), bytes);
@@ -188,6 +193,51 @@ TEST(Checkpoint, DamagedFilesAreRefused) {
   System c(other);
   expectRefused(bytes, "array length", c);
   EXPECT_THROW(checkpointConfig(bytes.substr(0, bytes.size() - 1), "ck.bin"), InputError);
+}
+
+TEST(Checkpoint, Format2ThermoSamplesAreWidened) {
+  // A format-2 checkpoint: thermo samples of 18 values and no flag at the end. Made from a current one by
+  // dropping the flag and rewriting the header (version, payload size, CRC-32).
+  const Config cfg = smallConfig();
+  System a(cfg);
+  a.initialiseRandom(5, true);
+  RunState run = sampleRunState(cfg);
+  run.thermo_without_order = false;
+  run.samples.assign(2 * ThermoSample::kFieldsWithoutOrder, 0.0);
+  for (std::size_t k = 0; k < run.samples.size(); ++k) run.samples[k] = static_cast<double>(k);
+  const std::string v3 = serializeCheckpoint(a, run);
+  constexpr std::size_t kHeaderBytes = 28;
+  std::string payload = v3.substr(kHeaderBytes, v3.size() - kHeaderBytes - 8);
+  std::string v2 = v3.substr(0, kHeaderBytes) + payload;
+  const std::uint32_t version = 2;
+  const std::uint64_t size = payload.size();
+  const auto crc = static_cast<std::uint32_t>(
+      crc32(0L, reinterpret_cast<const Bytef*>(payload.data()), static_cast<uInt>(payload.size())));
+  std::memcpy(v2.data() + 8, &version, 4);
+  std::memcpy(v2.data() + 16, &size, 8);
+  std::memcpy(v2.data() + 24, &crc, 4);
+  System b(cfg);
+  RunState back;
+  deserializeCheckpoint(v2, "ck.bin", b, back);
+  ASSERT_EQ(back.samples.size(), 2u * ThermoSample::kFields);
+  EXPECT_TRUE(back.thermo_without_order);
+  for (int row = 0; row < 2; ++row)
+    for (int f = 0; f < ThermoSample::kFields; ++f) {
+      const double v = back.samples[static_cast<std::size_t>(row * ThermoSample::kFields + f)];
+      if (f < ThermoSample::kFieldsWithoutOrder) {
+        EXPECT_EQ(v, static_cast<double>(row * ThermoSample::kFieldsWithoutOrder + f));
+      } else {
+        EXPECT_TRUE(std::isnan(v));
+      }
+    }
+  // Its thermo.csv rows keep the old columns; a new run's have the two more.
+  ThermoSample t = ThermoSample::fromArray(back.samples.data());
+  auto commas = [](const std::string& x) { return std::count(x.begin(), x.end(), ','); };
+  EXPECT_EQ(commas(t.csvRow(false)), commas(ThermoSample::csvHeader(false)));
+  EXPECT_EQ(commas(t.csvRow(true)), commas(ThermoSample::csvHeader(true)));
+  EXPECT_EQ(commas(t.csvRow(true)), commas(t.csvRow(false)) + 2);
+  t.q6 = 0.5745;
+  EXPECT_NE(t.csvRow(true).find(",0.574500,nan\n"), std::string::npos) << t.csvRow(true);
 }
 
 }  // namespace
