@@ -7,8 +7,7 @@
 //     ξ0 = 1, 2, 4 within max(10 %, 3 errors), k space at ξ0 = 1 within 10 % (docs/analysis.md has the table);
 //   - a plain OZ fit without the constant, on the same data, does not (why the constant is there);
 //   - an uncorrelated field gives χ_m and ξ consistent with zero;
-//   - the jackknife errors of ξ_k cover the spread of independent realisations in about 68 % of them (those of
-//     the real-space ξ do not yet: measured 35 %).
+//   - the jackknife errors of both cover the spread of independent realisations in about 68 % of them.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -317,9 +316,8 @@ TEST(XiEstimators, JackknifeErrorsCoverTheSpread) {
   };
   const double ch = coverage(xh, eh), ck = coverage(xk, ek);
   std::printf("coverage over %d realisations: real space %.2f, k space %.2f\n", kReal, ch, ck);
-  // Real space: measured 0.35 here (its jackknife error under-covers on this small, noisy box: an open defect,
-  // docs/analysis.md), so only k space is held to the target; the real-space figure is printed above.
-  (void)ch;
+  EXPECT_GE(ch, 0.5);
+  EXPECT_LE(ch, 0.92);
   EXPECT_GE(ck, 0.5);
   EXPECT_LE(ck, 0.92);
 }

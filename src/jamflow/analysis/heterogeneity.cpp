@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "jamflow/analysis/dynamics.hpp"
+#include "jamflow/study/optimize.hpp"
 
 namespace jamflow::analysis {
 
@@ -48,35 +49,38 @@ Shells coarseShells(const HrTable& t, double r_min) {
   return s;
 }
 
-TailFit tailOnce(const Shells& s, double box_length) {
+// Weighted least squares of H̃_k = A e^{−r̃_k/ξ}/r̃_k over the shells with r̃_k ≤ r_hi: A is linear (solved
+// for each ξ), ξ found by a scan and golden section in ln ξ. Weights 1/σ_k² (σ_k the snapshot standard error;
+// independent of H̃_k for Gaussian data, so they do not bias the fit, unlike weights built from H̃_k itself);
+// the pair counts with a single snapshot.
+TailFit tailOnce(const Shells& s, double r_hi) {
   TailFit f;
-  // Shells while the signal stands clear of the noise: H̃ > σ (σ the snapshot standard error; with a single
-  // snapshot H̃ > 0), r̃ H̃ above e^{-4} of the first shell's, and r̃ ≤ L/3 (beyond, the periodic images of a
-  // long correlation flatten H̃).
   std::size_t end = 0;
-  while (end < s.h.size()) {
-    const double h = s.h[end];
-    if (!(h > 0) || (std::isfinite(s.err[end]) && h <= s.err[end])) break;
-    if (end > 0 && s.r[end] * h < std::exp(-4.0) * s.r[0] * s.h[0]) break;
-    if (s.r[end] > box_length / 3.0) break;
-    ++end;
-  }
+  while (end < s.h.size() && s.r[end] <= r_hi) ++end;
   if (end < 3) return f;
-  // ln(r̃ H̃) = ln A − r̃/ξ, weights (H̃/σ)² (σ_ln = σ/H̃); unweighted without errors.
-  double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (std::size_t k = 0; k < end; ++k) {
-    const double w = std::isfinite(s.err[k]) && s.err[k] > 0 ? (s.h[k] / s.err[k]) * (s.h[k] / s.err[k]) : 1.0;
-    const double y = std::log(s.r[k] * s.h[k]);
-    sw += w;
-    sx += w * s.r[k];
-    sy += w * y;
-    sxx += w * s.r[k] * s.r[k];
-    sxy += w * s.r[k] * y;
-  }
-  const double slope = (sw * sxy - sx * sy) / (sw * sxx - sx * sx);
-  if (!(slope < 0)) return f;
-  f.xi = -1.0 / slope;
-  f.amplitude = std::exp((sy - slope * sx) / sw);
+  bool have_err = true;
+  for (std::size_t k = 0; k < end; ++k) have_err = have_err && std::isfinite(s.err[k]) && s.err[k] > 0;
+  std::vector<double> w(end);
+  for (std::size_t k = 0; k < end; ++k) w[k] = have_err ? 1.0 / (s.err[k] * s.err[k]) : s.pairs[k];
+  double amplitude = 0;
+  auto chi2 = [&](double log_xi) {
+    const double xi = std::exp(log_xi);
+    double sgh = 0, sgg = 0, shh = 0;
+    for (std::size_t k = 0; k < end; ++k) {
+      const double g = std::exp(-s.r[k] / xi) / s.r[k];
+      sgh += w[k] * g * s.h[k];
+      sgg += w[k] * g * g;
+      shh += w[k] * s.h[k] * s.h[k];
+    }
+    amplitude = sgh / sgg;
+    return shh - sgh * sgh / sgg;
+  };
+  const double lo = std::log(0.05), hi = std::log(std::max(1.0, 2.0 * s.r[end - 1]));
+  const study::Minimum1D m = study::minimize1D(chi2, lo, hi, 121, 1e-9);
+  chi2(m.x);
+  if (!(amplitude > 0) || m.x >= hi - 1e-6) return f;  // no positive tail, or no decay inside the window
+  f.xi = std::exp(m.x);
+  f.amplitude = amplitude;
   f.r_lo = s.r[0];
   f.r_hi = s.r[end - 1];
   f.ok = true;
@@ -87,16 +91,18 @@ TailFit tailOnce(const Shells& s, double box_length) {
 
 TailFit fitCorrelationTail(const HrTable& t, double r_lo, double box_length) {
   // δm_i = m_i − ⟨m⟩ in each snapshot forces Σ_{i≠j} δm_i δm_j = −Σ δm_i²: beyond the correlation, H sits at
-  // c0 ≈ −S_m(k→0)/N, with S_m(0) = [Σ δm_i² + 2 Σ_{i<j, r<R} δm_i δm_j]/N the correlation summed out to R
-  // (the end of the fitted tail plus 4ξ). The fit is done on H − c0, and c0 re-estimated, three times.
+  // c0 ≈ −S_m(0)/N, with S_m(0) = [Σ δm_i² + 2 Σ_{i<j, r<R} δm_i δm_j]/N the correlation summed out to R
+  // (the end of the fitted tail plus 4ξ). The fit is done on H − c0 over r ≤ min(L/3, r_lo + kTailWindow ξ)
+  // (beyond L/3 the periodic images of a long correlation flatten H), and c0 and the window re-estimated.
+  constexpr double kTailWindow = 6.0;
   TailFit f;
   if (t.size() < 2 || !(t.pair_count[0] > 0) || !std::isfinite(t.H[0])) return f;
   const double n = t.pair_count[0];
-  double c0 = 0;
-  for (int pass = 0; pass < 3; ++pass) {
+  double c0 = 0, r_hi = box_length / 3.0;
+  for (int pass = 0; pass < 5; ++pass) {
     HrTable shifted = t;
     for (std::size_t k = 1; k < shifted.size(); ++k) shifted.H[k] -= c0;
-    f = tailOnce(coarseShells(shifted, r_lo), box_length);
+    f = tailOnce(coarseShells(shifted, r_lo), r_hi);
     if (!f.ok) break;
     f.offset = c0;
     const double R = std::min(0.5 * box_length, f.r_hi + 4 * f.xi);
@@ -104,6 +110,7 @@ TailFit fitCorrelationTail(const HrTable& t, double r_lo, double box_length) {
     for (std::size_t k = 1; k < t.size(); ++k)
       if (t.r[k] < R && t.pair_count[k] > 0 && std::isfinite(t.H[k])) s0 += 2 * (t.H[k] - c0) * t.pair_count[k];
     c0 = -(s0 / n) / n;
+    r_hi = std::min(box_length / 3.0, r_lo + kTailWindow * f.xi);
   }
   return f;
 }

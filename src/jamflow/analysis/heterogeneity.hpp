@@ -29,11 +29,11 @@ struct ValueError {
 // Σ den over shell k, r̃_k its centre.
 //   xi       the correlation of the field beyond the packing's first two coordination shells (r_lo = 2 d):
 //            the 3D Ornstein–Zernike form H̃ = A e^{−r̃/ξ} / r̃ (the Fourier partner of S_m(k) = χ/(1 + k²ξ²),
-//            structure_factor.hpp), as a weighted straight-line fit of ln(r̃_k H̃_k) with weights (H̃_k/σ_k)²
-//            (σ_k the snapshot standard error), over the shells from r_lo while H̃_k > σ_k, r̃_k H̃_k stays
-//            above e^{-4} of the first shell's and r̃_k ≤ L/3 (periodic images flatten H̃ further out). H(r) is an average over pairs at r, so the packing's g(r) is
+//            structure_factor.hpp), by weighted least squares on H̃ (weights 1/σ_k², σ_k the snapshot
+//            standard error) over the shells r_lo ≤ r̃_k ≤ min(L/3, r_lo + 6ξ) (iterated; periodic images
+//            flatten H̃ beyond L/3). H(r) is an average over pairs at r, so the packing's g(r) is
 //            divided out; the contact peak and the split second shell (r ≈ 1 … 2) carry the packing's own
-//            structure and are left out. NaN with fewer than 3 such shells. The finite-N offset of a connected
+//            structure and are left out. NaN with fewer than 3 such shells or no positive, decaying tail. The finite-N offset of a connected
 //            correlation, c0 ≈ −S_m(0)/N (δm sums to zero in each snapshot), is estimated from H itself and
 //            subtracted first (fitCorrelationTail).
 //   xi_zero  first zero crossing of H̃ from r_lo = the largest diameter (linear interpolation); NaN if none
