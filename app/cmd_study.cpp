@@ -1,6 +1,7 @@
 // `jamflow study`: a sweep of state points (options map onto jamflow::study::StudyOptions; see
 // src/jamflow/study/study.hpp and docs/study.md).
 #include <memory>
+#include <string>
 
 #include "commands.hpp"
 #include "jamflow/study/study.hpp"
@@ -30,7 +31,10 @@ void registerStudy(CLI::App& app, Action& action) {
       "(resumable with --resume).");
   cmd->add_option("study", opts->study_path, "Study TOML file")->required();
   cmd->add_option("-o,--output", opts->output_dir, "Study directory")->required();
-  cmd->add_option("--jobs", opts->jobs, "Independent (N, seed) chains run at once (threads are split among them)")
+  auto jobs = std::make_shared<std::string>("auto");
+  cmd->add_option("--jobs", *jobs,
+                  "Chains run at once: 'auto' (one core per chain while chains wait, spare cores to the running "
+                  "points that gain from them) or a number J (each on threads/J threads)")
       ->capture_default_str();
   cmd->add_option("--threads", opts->threads, "Total OpenMP threads (default: all cores)");
   cmd->add_flag("--resume", opts->resume, "Continue the study in DIR: keep finished points, resume partial ones");
@@ -43,7 +47,22 @@ void registerStudy(CLI::App& app, Action& action) {
   cmd->add_flag("--no-figures", opts->no_figures, "Do not run scripts/figures.py at the end");
   cmd->add_option("--figures-script", opts->figures_script, "Path of figures.py (default: found next to the build)");
   cmd->add_flag("--quiet", opts->quiet, "No progress output");
-  cmd->callback([opts, &action] { action = [opts] { return study::studyCommand(*opts); }; });
+  cmd->callback([opts, jobs, &action] {
+    if (*jobs == "auto") {
+      opts->jobs = 0;
+    } else {
+      std::size_t used = 0;
+      int j = 0;
+      try {
+        j = std::stoi(*jobs, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != jobs->size() || j < 1) throw CLI::ValidationError("--jobs", "must be 'auto' or a number >= 1, not '" + *jobs + "'");
+      opts->jobs = j;
+    }
+    action = [opts] { return study::studyCommand(*opts); };
+  });
 }
 
 }  // namespace jamflow::cli

@@ -16,6 +16,7 @@ add_library(jamflow_core STATIC
   jamflow/checkpoint.cpp
   jamflow/trajectory.cpp
   jamflow/run.cpp
+  jamflow/thread_model.cpp
 )
 target_include_directories(jamflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(jamflow_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})

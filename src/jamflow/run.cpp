@@ -1,5 +1,6 @@
 // Run driver (see run.hpp): directory policy, the step loop with its output schedule, checkpoints, signals.
 #include "jamflow/run.hpp"
+#include "jamflow/thread_model.hpp"
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -95,7 +96,6 @@ int runCommand(const RunOptions& opts) {
   if (opts.resume && opts.force) throw InputError("--resume and --force exclude each other");
   if (opts.resume && !opts.from_dir.empty()) throw InputError("--resume and --from exclude each other");
   if (opts.threads < 0) throw InputError(fmt::format("--threads {} must be >= 1", opts.threads));
-  if (opts.threads > 0) omp_set_num_threads(opts.threads);
   const RunDirectory dir(opts.output_dir);
   // Installed before the set-up so that a signal during start-up is honoured at the first step.
   g_signal.store(0);
@@ -107,6 +107,31 @@ int runCommand(const RunOptions& opts) {
   if (!opts.config_path.empty()) cfg = loadConfigFile(opts.config_path);
   for (const auto& o : opts.overrides) applyOverride(cfg, o);
   cfg.validate();
+  // Threads: --threads, else OMP_NUM_THREADS, else as many as pay at this N (thread_model.hpp); a study passes
+  // its own count and may change it while the point runs (thread_budget).
+  int threads_now = opts.threads;
+  if (threads_now <= 0) {
+    const char* env = std::getenv("OMP_NUM_THREADS");
+    const int cores = std::max(1, omp_get_num_procs());
+    if (env && std::atoi(env) > 0) {
+      threads_now = std::atoi(env);
+    } else {
+      std::int64_t n = cfg.n;
+      if (opts.resume && fs::exists(dir.path("config.toml"))) {
+        try {
+          n = loadConfigFile(dir.path("config.toml")).n;
+        } catch (const std::exception&) {  // reported below, where the resume reads it
+        }
+      }
+      threads_now = usefulThreads(n, cores);
+      if (threads_now < cores && !opts.quiet)
+        std::fprintf(stderr, "jamflow: N = %lld runs on %d of %d cores: one more thread would gain under %.0f %% at "
+                     "this size (--threads overrides)\n",
+                     static_cast<long long>(n), threads_now, cores, 100 * kMinThreadGain);
+    }
+  }
+  omp_set_num_threads(threads_now);
+  int threads_most = threads_now;
 
   const bool exists = fs::exists(opts.output_dir);
   if (exists && !fs::is_directory(opts.output_dir))
@@ -264,6 +289,13 @@ int runCommand(const RunOptions& opts) {
       // Only the steps whose state is read complete their closing half kick (system.hpp); the correlators
       // read their tracers through System::Reader, which needs no settled state.
       const bool observed = measure || snapshot_now || checkpoint_now;
+      if (opts.thread_budget) {
+        const int b = opts.thread_budget->load(std::memory_order_relaxed);
+        if (b > 0 && b != threads_now) {
+          omp_set_num_threads(threads_now = b);
+          threads_most = std::max(threads_most, b);
+        }
+      }
       const auto ts0 = std::chrono::steady_clock::now();
       const ContactMeasures m = sys.step(measure, observed);
       if (next > warmup_steps) {
@@ -341,7 +373,7 @@ int runCommand(const RunOptions& opts) {
       jsonStat(stat(10)), jsonStat(stat(11)), jsonStat(stat(12)), jsonStat(stat(13)), jsonStat(power), jsonStat(diss),
       jsonNumber(balance), jsonNumber(deviation), layer_list, series[3].size(), total_steps,
       jsonNumber(cfg.strain), cfg.n, jsonNumber(sys.box().length()), jsonNumber(cfg.rate), sys.neighborList().builds(),
-      jsonNumber(total_wall), jsonNumber(ns_per), omp_get_max_threads());
+      jsonNumber(total_wall), jsonNumber(ns_per), threads_most);
   writeCheckpoint(dir, sys, state, thermo, analysis, total_wall);
   thermo.close();
   traj.close();

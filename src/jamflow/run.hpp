@@ -7,6 +7,7 @@
 // Exit codes: 0 done, 2 bad input, 3 numerical blow-up (last good checkpoint kept), 130/143 interrupted.
 #pragma once
 
+#include <atomic>
 #include <string>
 #include <vector>
 
@@ -17,7 +18,10 @@ struct RunOptions {
   std::string output_dir;
   std::vector<std::string> overrides;  // section.key=value
   std::string from_dir;                // continue from another run's final state
-  int threads = 0;                     // 0: OpenMP default
+  int threads = 0;                     // 0: usefulThreads(N, cores) (study/scheduler.hpp), said on stderr
+  // When set, the thread count follows this value, read every step (a study re-packs its cores while the
+  // point runs; results do not depend on the thread count).
+  const std::atomic<int>* thread_budget = nullptr;
   bool resume = false;
   bool force = false;
   bool quiet = false;

@@ -4,6 +4,7 @@
 #   test_collapse.cpp      C_V / H scale collapses and the finite-size-scaling collapse on synthetic data
 #   test_study_config.cpp  study TOML parsing and its error messages
 #   test_analysis.cpp      analyseStudy on a synthetic study directory (known exponents end to end)
+#   test_scheduler.cpp     --jobs auto: the thread model, CorePool, the makespan simulation
 #   test_study_e2e.cpp     the CLI on a tiny study (N = 500, two rates): run, SIGINT, --resume → identical
 #                          summary.csv; --dry-run; refusal to overwrite; figures when matplotlib is present
 add_executable(jamflow_study_tests
@@ -12,6 +13,7 @@ add_executable(jamflow_study_tests
   test_study_config.cpp
   test_analysis.cpp
   test_study_e2e.cpp
+  test_scheduler.cpp
 )
 target_link_libraries(jamflow_study_tests PRIVATE jamflow_core GTest::gtest_main jamflow_warnings)
 target_compile_definitions(jamflow_study_tests PRIVATE

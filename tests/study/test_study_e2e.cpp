@@ -207,6 +207,33 @@ TEST(StudyEndToEnd, DryRunAndBadInput) {
   EXPECT_NE(slurp(err).find("study.rates is empty"), std::string::npos) << slurp(err);
   EXPECT_EQ(run({bin, "study", tmp.path + "/missing.toml", "-o", tmp.path + "/E"}, err), 2);
   EXPECT_EQ(run({bin, "study", study, "-o", tmp.path + "/E", "--jobs", "0"}, err), 2);
+  EXPECT_EQ(run({bin, "study", study, "-o", tmp.path + "/E", "--jobs", "two"}, err), 2);
+  EXPECT_NE(slurp(err).find("must be 'auto' or a number"), std::string::npos) << slurp(err);
+}
+
+TEST(StudyEndToEnd, AutoJobsRepackCoresAndKeepTheBits) {
+  // Two chains, N = 500 (short) and N = 2500 (long): under --jobs auto on 2 cores the small chain's core goes
+  // to the large point once the small chain is done (its summary says 2 threads), and every thermo.csv is
+  // byte-identical to a one-job, one-thread study of the same file.
+  TempDir tmp;
+  const std::string bin = JAMFLOW_BIN_PATH;
+  const std::string study = tmp.path + "/two.toml";
+  std::ofstream(study) << "[run]\ndt = 0.02\n[output]\ncheckpoint_every = 0\nsnapshot_every = 0\n"
+                          "[study]\nrates = [1e-1]\nsizes = [2500, 500]\nstrains = 1.0\nwarmup_strains = 0.1\n";
+  const std::string log = tmp.path + "/log.txt";
+  ASSERT_EQ(run({bin, "study", study, "-o", tmp.path + "/A", "--threads", "2", "--no-figures"}, log), 0) << slurp(log);
+  EXPECT_NE(slurp(log).find("--jobs auto (2 workers on 2 cores)"), std::string::npos) << slurp(log);
+  ASSERT_EQ(run({bin, "study", study, "-o", tmp.path + "/B", "--jobs", "1", "--threads", "1", "--no-figures"}, log), 0)
+      << slurp(log);
+  for (const char* point : {"/N2500_seed1/rate1e-01", "/N500_seed1/rate1e-01"}) {
+    const std::string a = slurp(tmp.path + "/A" + point + "/thermo.csv");
+    EXPECT_FALSE(a.empty()) << point;
+    EXPECT_EQ(a, slurp(tmp.path + "/B" + point + "/thermo.csv")) << point;
+  }
+  const std::string big = slurp(tmp.path + "/A/N2500_seed1/rate1e-01/summary.json");
+  EXPECT_NE(big.find("\"threads\": 2"), std::string::npos) << big;
+  const std::string small = slurp(tmp.path + "/A/N500_seed1/rate1e-01/summary.json");
+  EXPECT_NE(small.find("\"threads\": 1"), std::string::npos) << small;
 }
 
 TEST(StudyEndToEnd, FiguresFromATinyStudy) {

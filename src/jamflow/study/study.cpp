@@ -1,6 +1,7 @@
 // `jamflow study` driver (see study.hpp): plan, dry run with a measured speed, chained execution with
 // concurrency and resume, analysis and figures.
 #include "jamflow/study/study.hpp"
+#include "jamflow/study/scheduler.hpp"
 
 #include <fmt/format.h>
 #include <hdf5.h>
@@ -354,14 +355,16 @@ int analyseAndDraw(const std::string& dir, const StudySpec& spec, const StudyOpt
 int studyCommand(const StudyOptions& opts) {
   if (opts.study_path.empty()) throw InputError("missing study file: jamflow study STUDY.toml -o DIR");
   if (opts.output_dir.empty()) throw InputError("missing output directory: use -o DIR");
-  if (opts.jobs < 1) throw InputError(fmt::format("--jobs {} must be >= 1", opts.jobs));
+  if (opts.jobs < 0) throw InputError(fmt::format("--jobs {} must be >= 1 (or 0: auto)", opts.jobs));
   if (opts.threads < 0) throw InputError(fmt::format("--threads {} must be >= 1", opts.threads));
   if (opts.speed_ns < 0) throw InputError(fmt::format("--speed {} must be > 0", opts.speed_ns));
   const StudySpec spec = loadStudyFile(opts.study_path);
   const std::string dir = opts.output_dir;
 
   const int total = totalThreads(opts.threads);
-  int jobs = std::min<int>(opts.jobs, static_cast<int>(spec.chains.size()));
+  const bool auto_jobs = opts.jobs == 0;
+  int jobs = std::min<int>(auto_jobs ? total : opts.jobs, static_cast<int>(spec.chains.size()));
+  jobs = std::max(1, jobs);
   if (jobs > total) {
     std::fprintf(stderr, "jamflow study: --jobs %d exceeds the %d available threads; using %d jobs\n", opts.jobs, total,
                  total);
@@ -375,7 +378,11 @@ int studyCommand(const StudyOptions& opts) {
       jobs = 1;
     }
   }
-  const int threads = std::max(1, total / jobs);
+  // auto: every worker starts on one thread and the pool hands out the rest (scheduler.hpp).
+  const bool pooled = auto_jobs && total > 1;
+  const int threads = pooled ? 1 : std::max(1, total / jobs);
+  const std::string jobs_label = pooled ? fmt::format("--jobs auto ({} workers on {} cores)", jobs, total)
+                                        : fmt::format("--jobs {} ({} thread{} each)", jobs, threads, threads == 1 ? "" : "s");
 
   const bool exists = fs::exists(dir);
   if (exists && !fs::is_directory(dir)) throw InputError(fmt::format("output '{}' exists and is not a directory", dir));
@@ -397,6 +404,7 @@ int studyCommand(const StudyOptions& opts) {
     std::printf("%-30s %8s %9s %8s %8s %12s %12s %8s %14s\n", "point", "N", "rate", "warmup", "strain", "steps",
                 "part.-steps", "status", "est. time");
     std::vector<double> chain_cost(spec.chains.size(), 0.0);
+    std::vector<ChainWork> chain_work(spec.chains.size());
     double all_ps = 0.0, left_ps = 0.0;
     for (std::size_t i = 0; i < spec.points.size(); ++i) {
       const StudyPoint& p = spec.points[i];
@@ -411,23 +419,25 @@ int studyCommand(const StudyOptions& opts) {
       if (p.position == 0 && (states[i].status == Status::New || states[i].status == Status::Stale))
         t += speed.init_ns_per_particle * static_cast<double>(p.n) * 1e-9;
       chain_cost[static_cast<std::size_t>(p.chain)] += t;
+      chain_work[static_cast<std::size_t>(p.chain)].n.push_back(p.n);
+      chain_work[static_cast<std::size_t>(p.chain)].seconds.push_back(t);
       all_ps += ps;
       left_ps += left_p;
       std::printf("%-30s %8lld %9s %8.3g %8.3g %12.4g %12.4g %8s %14s\n", p.dir.c_str(), static_cast<long long>(p.n),
                   rateLabel(p.rate).c_str(), p.warmup_strain, p.strain, static_cast<double>(steps), ps,
                   statusName(states[i].status), formatDuration(t).c_str());
     }
-    const double wall = makespan(chain_cost, jobs);
+    const double wall = pooled ? simulateMakespan(chain_work, total) : makespan(chain_cost, jobs);
     double cpu = 0.0;
     for (double c : chain_cost) cpu += c;
     std::printf("speed: %s\n", speed.source.c_str());
     for (const auto& [n, ns] : speed.ns)
       std::printf("  N = %-8lld %8.1f ns per particle-step with %d thread%s\n", static_cast<long long>(n), ns, threads,
                   threads == 1 ? "" : "s");
-    std::printf("total: %.4g particle-steps (%.4g remaining); estimated wall time %s with --jobs %d (%d thread%s "
-                "each); sum over chains %s\n",
-                all_ps, left_ps, formatDuration(wall).c_str(), jobs, threads, threads == 1 ? "" : "s",
-                formatDuration(cpu).c_str());
+    std::printf("total: %.4g particle-steps (%.4g remaining); estimated wall time %s with %s; sum over chains %s "
+                "(ideal on %d cores: %s)\n",
+                all_ps, left_ps, formatDuration(wall).c_str(), jobs_label.c_str(), formatDuration(cpu).c_str(), total,
+                formatDuration(cpu / total).c_str());
     return 0;
   }
 
@@ -483,8 +493,8 @@ int studyCommand(const StudyOptions& opts) {
   } restore_signals;
   g_study_signal.store(0);
   installStudyHandler();
-  log(fmt::format("jamflow study: {} points in {} chains -> {}  ({} job{}, {} thread{} each)", npoints, spec.chains.size(),
-                  dir, jobs, jobs == 1 ? "" : "s", threads, threads == 1 ? "" : "s"));
+  log(fmt::format("jamflow study: {} points in {} chains -> {}  ({})", npoints, spec.chains.size(), dir, jobs_label));
+  CorePool pool(total, jobs);
   const auto t_start = std::chrono::steady_clock::now();
 
   // A signal that arrives while a point is still starting up (before its run loop installed the run handler,
@@ -501,10 +511,13 @@ int studyCommand(const StudyOptions& opts) {
     }
   });
 
-  auto worker = [&]() {
+  auto worker = [&](int w) {
     while (!stop.load()) {
       const std::size_t ci = next_chain.fetch_add(1);
-      if (ci >= order.size()) return;
+      if (ci >= order.size()) {
+        if (pooled) pool.retire(w);
+        return;
+      }
       const StudyChain& chain = spec.chains[order[ci]];
       for (int pi : chain.points) {
         if (stop.load()) return;
@@ -529,6 +542,11 @@ int studyCommand(const StudyOptions& opts) {
         ro.overrides = p.overrides;
         ro.threads = threads;
         ro.quiet = opts.quiet || jobs > 1;
+        if (pooled) {
+          pool.startPoint(w, p.n);
+          ro.thread_budget = pool.budget(w);
+          ro.threads = ro.thread_budget->load();
+        }
         if (st.status == Status::Partial || st.status == Status::Extend) {
           ro.resume = true;
         } else {
@@ -549,6 +567,13 @@ int studyCommand(const StudyOptions& opts) {
         }
         const auto t0 = std::chrono::steady_clock::now();
         int rc = 0;
+        struct EndPoint {  // the point's extra cores go back to the pool however it ends
+          CorePool* pool;
+          int w;
+          ~EndPoint() {
+            if (pool) pool->endPoint(w);
+          }
+        } end_point{pooled ? &pool : nullptr, w};
         try {
           std::filesystem::create_directories(fs::path(ro.output_dir).parent_path());
           rc = runCommand(ro);
@@ -585,11 +610,11 @@ int studyCommand(const StudyOptions& opts) {
   };
   try {
     if (jobs == 1) {
-      worker();
+      worker(0);
     } else {
-      std::vector<std::thread> pool;
-      for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
-      for (auto& t : pool) t.join();
+      std::vector<std::thread> workers;
+      for (int j = 0; j < jobs; ++j) workers.emplace_back(worker, j);
+      for (auto& t : workers) t.join();
     }
   } catch (...) {
     workers_done.store(true);

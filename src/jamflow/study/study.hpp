@@ -9,8 +9,9 @@
 //   DIR/figures/fig1..fig5    .png and .pdf (when python3 with matplotlib is available)
 //
 // Execution: each (N, seed) is a chain, run from the highest rate to the lowest, every point after the first
-// starting (--from) from the previous point's final state. Chains are independent: --jobs J runs J of them at
-// once (longest first), each with threads/J OpenMP threads. A finished point (summary.json present) is skipped
+// starting (--from) from the previous point's final state. Chains are independent and run longest first:
+// --jobs auto (the default) shares the cores as scheduler.hpp says (one thread per chain while chains wait,
+// spare cores to the running points that gain from them); --jobs J runs J at once, each on threads/J threads. A finished point (summary.json present) is skipped
 // (or extended when the study now asks for a longer strain); a partial point resumes from its checkpoint; a
 // point directory without any checkpoint restarts. SIGINT/SIGTERM: the running points write checkpoints and
 // the study stops with exit code 128+signal; rerun with --resume to continue.
@@ -23,7 +24,7 @@ namespace jamflow::study {
 struct StudyOptions {
   std::string study_path;
   std::string output_dir;
-  int jobs = 1;
+  int jobs = 0;             // 0: auto (study/scheduler.hpp)
   int threads = 0;          // total OpenMP threads (0: all)
   bool resume = false;
   bool dry_run = false;
