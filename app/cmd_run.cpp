@@ -25,7 +25,8 @@ void registerRun(CLI::App& app, Action& action) {
   cmd->add_option("config", run->config_path, "TOML config file (omit for the built-in defaults)");
   cmd->add_option("-o,--output", run->output_dir, "Run directory to create")->required();
   cmd->add_option("--set", run->overrides, "Override a key: section.key=value (repeatable)");
-  cmd->add_option("--threads", run->threads, "OpenMP threads (default: all cores)");
+  cmd->add_option("--threads", run->threads,
+                  "OpenMP threads (default: OMP_NUM_THREADS, else as many cores as pay at this N: one below N ~ 1800)");
   cmd->add_option("--from", run->from_dir, "Start from the final state of another run directory");
   cmd->add_flag("--resume", run->resume, "Continue the run in DIR from its last checkpoint");
   cmd->add_flag("--force", run->force, "Replace the results in an existing DIR");

@@ -3,7 +3,7 @@
 // synchronisation (fork/join, barriers) does not, so on t threads
 //   s(N, t) = t / (1 + (t − 1) N_sync / N),   N_sync = kSyncParticles,
 // a second thread pays (s > 1) only for N > N_sync, and usefulThreads(N, C) is the largest t ≤ C whose last
-// thread still adds at least kMinThreadGain. docs/performance.md has the measurements behind N_sync.
+// thread still adds at least kMinThreadGain. bench/RESULTS.md has the measurements behind N_sync (bench/thread-scaling).
 #pragma once
 
 #include <cstdint>
