@@ -8,10 +8,29 @@
 #include <new>
 #include <string>
 
+#include <unistd.h>
+
 #include "commands.hpp"
 #include "jamflow/errors.hpp"
 
+namespace {
+
+// OpenMP threads that wait at a barrier spin before they sleep; libgomp's default spin (300000 rounds, several
+// milliseconds) is harmless on dedicated cores but, when two multi-threaded processes share the cores, a
+// waiting thread burns the time slice its partner needs (two 2-thread runs on 2 cores: 3.4-14x slower than
+// one after the other, bench/shared-cores). 1000 rounds cost nothing measurable on dedicated cores and remove
+// that loss (bench/RESULTS.md). libgomp reads GOMP_SPINCOUNT when it loads, before main, so the process
+// restarts itself once with it set; a user's OMP_WAIT_POLICY or GOMP_SPINCOUNT is left alone.
+void shortOpenMpSpin(char** argv) {
+  if (std::getenv("GOMP_SPINCOUNT") || std::getenv("OMP_WAIT_POLICY")) return;
+  if (::setenv("GOMP_SPINCOUNT", "1000", 1) != 0) return;
+  ::execv("/proc/self/exe", argv);  // returns only on failure: go on with libgomp's default spin
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  shortOpenMpSpin(argv);
   CLI::App app{"jamflow: rheology and dynamical heterogeneity of sheared frictionless beads (Lees-Edwards MD)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "jamflow 0.1.0");

@@ -52,3 +52,4 @@ jamflow_cli_test(blowup.nan 90 ${CLI_TESTS}/test_blowup.py ${JAMFLOW_BIN} ${CLI_
 set_tests_properties(cli.blowup.nan PROPERTIES FIXTURES_REQUIRED cli_base)
 
 jamflow_cli_test(determinism 300 ${CLI_TESTS}/test_determinism.py ${JAMFLOW_BIN} ${CLI_WORK})
+jamflow_cli_test(openmp_env 300 ${CLI_TESTS}/test_openmp_env.py ${JAMFLOW_BIN} ${CLI_WORK})
