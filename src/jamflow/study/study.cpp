@@ -148,10 +148,13 @@ struct SpeedModel {
 };
 
 // A short run at size n (fresh temporary directory): the speed of the whole step loop and of the start-up.
+// At the study's lowest rate, where almost all of a long study's steps are, with one thermo sample: at high
+// rates and in a few hundred steps the thermo sampling (every output.thermo_every strain) dominates and the
+// estimate came out 2-3x the production speed.
 void calibrate(const StudySpec& spec, std::int64_t n, int threads, SpeedModel& model) {
   const Config& b = spec.base;
-  const double rate = spec.rates.front();
-  const std::int64_t steps = std::clamp<std::int64_t>(static_cast<std::int64_t>(3e7 / static_cast<double>(n)), 100, 2000);
+  const double rate = *std::min_element(spec.rates.begin(), spec.rates.end());
+  const std::int64_t steps = std::clamp<std::int64_t>(static_cast<std::int64_t>(1e8 / static_cast<double>(n)), 200, 5000);
   const double strain = static_cast<double>(steps) * rate * b.dt;
   const std::string tmp_root = fs::temp_directory_path().string() + "/jamflow-calibrate-XXXXXX";
   std::vector<char> buf(tmp_root.begin(), tmp_root.end());
@@ -168,7 +171,7 @@ void calibrate(const StudySpec& spec, std::int64_t n, int threads, SpeedModel& m
   ro.config_path = base_path;
   ro.overrides = {fmt::format("system.n={}", n), fmt::format("system.seed={}", spec.seeds.front()),
                   fmt::format("shear.rate={:.17g}", rate), "run.warmup_strain=0", fmt::format("run.strain={:.17g}", strain),
-                  fmt::format("output.thermo_every={:.17g}", std::max(b.thermo_every, rate * b.dt)),
+                  fmt::format("output.thermo_every={:.17g}", strain),
                   "output.checkpoint_every=0", "output.snapshot_every=0"};
   std::fprintf(stderr, "jamflow study: measuring the speed at N = %lld with %d thread%s (%lld steps)...\n",
                static_cast<long long>(n), threads, threads == 1 ? "" : "s", static_cast<long long>(steps));
@@ -434,10 +437,11 @@ int studyCommand(const StudyOptions& opts) {
     for (const auto& [n, ns] : speed.ns)
       std::printf("  N = %-8lld %8.1f ns per particle-step with %d thread%s\n", static_cast<long long>(n), ns, threads,
                   threads == 1 ? "" : "s");
-    std::printf("total: %.4g particle-steps (%.4g remaining); estimated wall time %s with %s; sum over chains %s "
-                "(ideal on %d cores: %s)\n",
-                all_ps, left_ps, formatDuration(wall).c_str(), jobs_label.c_str(), formatDuration(cpu).c_str(), total,
-                formatDuration(cpu / total).c_str());
+    // With one thread per point the chain costs are single-thread work, whose share per core is the ideal.
+    const std::string ideal = pooled ? fmt::format(" (ideal on {} cores: {})", total, formatDuration(cpu / total)) : "";
+    std::printf("total: %.4g particle-steps (%.4g remaining); estimated wall time %s with %s; sum over chains %s%s\n",
+                all_ps, left_ps, formatDuration(wall).c_str(), jobs_label.c_str(), formatDuration(cpu).c_str(),
+                ideal.c_str());
     return 0;
   }
 
