@@ -5,6 +5,8 @@
 // it), with and without an uncorrelated part.
 //   - real space (H(r) tail, heterogeneity.hpp) and k space (OZ fit of S_m(k), structure_factor.hpp) recover
 //     ξ0 = 1, 2, 4 within max(10 %, 3 errors), k space at ξ0 = 1 within 10 % (docs/analysis.md has the table);
+//   - on fixed-amplitude fields (no sample variance of the modes) real space within 10 % of ξ0 in all six
+//     cases, k space within 10 % of √(ξ0² + a²) at ξ0 = 1 and 4 (at ξ0 = 2 its b S(k) term biases it +11-19 %);
 //   - a plain OZ fit without the constant, on the same data, does not (why the constant is there);
 //   - an uncorrelated field gives χ_m and ξ consistent with zero;
 //   - the jackknife errors of both cover the spread of independent realisations in about 68 % of them.
@@ -55,7 +57,12 @@ double normal(std::mt19937_64& rng) { return std::normal_distribution<double>(0.
 // lattice (modes up to e^{−k²a²} = e^{−6.25}), evaluated exactly at the positions. Its covariance is the Yukawa
 // e^{−r/ξ0}/r smoothed by a Gaussian (finite variance), whose decay length is exactly ξ0 for r ≫ a; an OZ fit of
 // its spectrum expects sqrt(ξ0² + a²) = 1.044 ξ0.
-std::vector<double> ozField(const Packing& p, double xi0, std::mt19937_64& rng) {
+// fixed: every mode with |a_k|² = P(k) exactly and a random phase (a "fixed-amplitude" field, Angulo & Pontzen,
+// MNRAS 462, L1 (2016)): the same spectrum and two-point function in expectation as the Gaussian field, without
+// the realisation-to-realisation scatter of the mode amplitudes that dominates the error of a length measured in
+// a box of a few ξ0 (at ξ0 = 4 in L = 40 only ≈ 17 modes per snapshot have k < 1/ξ0). What remains is the
+// estimators' own bias, the sampling at the grains and the uncorrelated part.
+std::vector<double> ozField(const Packing& p, double xi0, std::mt19937_64& rng, bool fixed = false) {
   const double L = p.box.length(), dk = 2 * kPi / L, t = p.box.offset() / L;
   const double a = 0.3 * xi0, kcut = 2.5 / a;
   const int nmax = static_cast<int>(std::ceil(kcut / dk)) + 1;
@@ -73,7 +80,12 @@ std::vector<double> ozField(const Packing& p, double xi0, std::mt19937_64& rng) 
         if (k > kcut) continue;
         const double P = std::exp(-k * k * a * a) / (1.0 + k * k * xi0 * xi0);
         const double s = std::sqrt(0.5 * P);
-        modes.push_back({n1, n2, n3, {s * normal(rng), s * normal(rng)}});
+        if (fixed) {
+          const double phase = 2 * kPi * std::uniform_real_distribution<double>(0.0, 1.0)(rng);
+          modes.push_back({n1, n2, n3, std::polar(std::sqrt(P), phase)});
+        } else {
+          modes.push_back({n1, n2, n3, {s * normal(rng), s * normal(rng)}});
+        }
       }
   int m2 = 0;
   for (const auto& m : modes) m2 = std::max(m2, std::abs(m.n2));
@@ -113,7 +125,10 @@ std::vector<double> ozField(const Packing& p, double xi0, std::mt19937_64& rng) 
 // Gaussian amplitudes on an n³ grid in sheared coordinates (s = x − t y, y, z; grid mode m ↔ k = (2π/L)(m1,
 // m2 − m1 t, m3)), one inverse FFT, trilinear interpolation at the grains. a = smoothing: the grid spacing L/n is
 // kept below a/1.5, so interpolation changes the spectrum by < 3 % at the k of the fit.
-std::vector<double> ozFieldOnGrid(const Packing& p, double xi0, double a, std::size_t n, std::mt19937_64& rng) {
+// fixed: as ozField's; the grid is then filled Hermitian (g_{−m} = conj g_m), so that the inverse FFT is real and
+// each mode keeps its amplitude (the Gaussian case takes the real part of independent complex modes instead).
+std::vector<double> ozFieldOnGrid(const Packing& p, double xi0, double a, std::size_t n, std::mt19937_64& rng,
+                                  bool fixed = false) {
   const double L = p.box.length(), dk = 2 * kPi / L, t = p.box.offset() / L;
   std::vector<std::complex<double>> g(n * n * n);
   const auto signedIndex = [n](std::size_t m) { return m < n / 2 ? static_cast<double>(m) : static_cast<double>(m) - static_cast<double>(n); };
@@ -124,7 +139,20 @@ std::vector<double> ozFieldOnGrid(const Packing& p, double xi0, double a, std::s
         const double kx = dk * m1, ky = dk * (m2 - m1 * t), kz = dk * m3, k2s = kx * kx + ky * ky + kz * kz;
         const double P = (k1 == 0 && k2 == 0 && k3 == 0) ? 0.0 : std::exp(-k2s * a * a) / (1.0 + k2s * xi0 * xi0);
         const double sd = std::sqrt(0.5 * P);
-        g[(k3 * n + k2) * n + k1] = {sd * normal(rng), sd * normal(rng)};
+        if (!fixed) {
+          g[(k3 * n + k2) * n + k1] = {sd * normal(rng), sd * normal(rng)};
+          continue;
+        }
+        const std::size_t self = (k3 * n + k2) * n + k1;
+        const std::size_t mirror = (((n - k3) % n) * n + (n - k2) % n) * n + (n - k1) % n;
+        if (mirror < self) continue;  // filled with its partner
+        const double phase = 2 * kPi * std::uniform_real_distribution<double>(0.0, 1.0)(rng);
+        if (mirror == self) {
+          g[self] = {std::sqrt(P) * (std::cos(phase) < 0 ? -1.0 : 1.0), 0.0};
+        } else {
+          g[self] = std::polar(std::sqrt(P), phase);
+          g[mirror] = std::conj(g[self]);
+        }
       }
   Fft3(n).inverse(g);
   const double h = L / static_cast<double>(n);
@@ -174,6 +202,7 @@ struct Estimates {
   XiChi k;
   double plain_xi = NAN;  // OZ fit without the constant, for contrast
   double nopack_xi = NAN;  // OZ fit with the constant but without the packing term (printed only)
+  double quad_xi = NAN;    // with a background d k² in place of b S(k) (printed only; docs/analysis.md)
 };
 
 struct Accumulators {
@@ -203,19 +232,23 @@ struct Accumulators {
     if (slope > 0 && icpt > 0) e.plain_xi = std::sqrt(slope / icpt);
     const OzFit nopack = fitOrnsteinZernike(k, S, n, 4.0);
     if (nopack.ok) e.nopack_xi = nopack.xi;
+    std::vector<double> k2(k.size());
+    for (std::size_t j = 0; j < k.size(); ++j) k2[j] = k[j] * k[j];
+    const OzFit quad = fitOrnsteinZernike(k, S, n, 4.0, k2);
+    if (quad.ok) e.quad_xi = quad.xi;
     return e;
   }
 };
 
 // Each snapshot a new field; the same correlated field enters every fraction f (each with its own noise).
 std::vector<Estimates> estimate(const Packing& p, double xi0, const std::vector<double>& fractions, int snapshots,
-                                std::uint64_t seed, std::size_t grid = 0) {
+                                std::uint64_t seed, std::size_t grid = 0, bool fixed = false) {
   std::mt19937_64 rng(seed);
   std::vector<Accumulators> acc(fractions.size());
   for (int s = 0; s < snapshots; ++s) {
     const bool need_field = std::any_of(fractions.begin(), fractions.end(), [](double f) { return f < 1; });
     std::vector<double> u(p.x.size(), 0.0);
-    if (need_field) u = grid > 0 ? ozFieldOnGrid(p, xi0, 0.5, grid, rng) : ozField(p, xi0, rng);
+    if (need_field) u = grid > 0 ? ozFieldOnGrid(p, xi0, 0.5, grid, rng, fixed) : ozField(p, xi0, rng, fixed);
     for (std::size_t q = 0; q < fractions.size(); ++q) acc[q].add(p, mobilityField(u, fractions[q], rng));
   }
   std::vector<Estimates> out;
@@ -250,9 +283,9 @@ TEST(XiEstimators, RecoverPrescribedLengths) {
       const Estimates& e = es[q];
       const double f = fractions[q];
       std::printf("xi0 = %.0f, uncorrelated %.0f%%, N = %zu: xi_H = %.3f +- %.3f, xi_k = %.3f +- %.3f, chi = %.4g, "
-                  "plain OZ xi = %.3f, without the packing term %.3f\n",
+                  "plain OZ xi = %.3f, without the packing term %.3f, with d k^2 instead %.3f\n",
                   c.xi0, 100 * f, c.p->x.size(), e.xi_h.mean, e.xi_h.err, e.k.xi, e.k.xi_err, e.k.chi, e.plain_xi,
-                  e.nopack_xi);
+                  e.nopack_xi, e.quad_xi);
       // Within 10 %, or within 3 of the estimator's own errors where the box holds too few correlation volumes
       // for 10 % (docs/analysis.md gives the measured bias of each case); k space at ξ0 = 1 within 10 %.
       EXPECT_NEAR(e.xi_h.mean, c.xi0, std::max(0.1 * c.xi0, 3 * e.xi_h.err)) << "real space, xi0 = " << c.xi0;
@@ -274,6 +307,42 @@ TEST(XiEstimators, RecoverPrescribedLengths) {
     EXPECT_LT(seen_h[q][0], seen_h[q][1]);
     EXPECT_LT(seen_h[q][1], seen_h[q][2]);
     EXPECT_LT(seen_k[q][0], seen_k[q][1]);
+  }
+}
+
+TEST(XiEstimators, RecoverPrescribedLengthsWithinTenPercent) {
+  // The same three cases with fixed-amplitude fields (ozField): the sample variance of the modes is gone, so
+  // the estimators' bias shows at the 10 % level with a few snapshots (the uncorrelated part still adds noise:
+  // 128 snapshots at ξ0 = 1). Real space within 10 % of ξ0 in all six cases, k space within 10 % of the OZ
+  // length of the smoothed spectrum, √(ξ0² + a²) = 1.04, 1.03, 1.01 ξ0, at ξ0 = 1 and 4.
+  const Packing& base = packing4000();
+  const Packing p32 = shearedPacking(32000, 20), p80 = shearedPacking(80000, 20);
+  struct Case {
+    const Packing* p;
+    double xi0;
+    int snapshots;
+    std::size_t grid;
+  };
+  for (const Case c : {Case{&base, 1.0, 128, 0}, Case{&p32, 2.0, 8, 128}, Case{&p80, 4.0, 4, 128}}) {
+    // An OZ fit at small k sees the smoothed spectrum's √(ξ0² + a²) (1/P = 1 + k²(ξ0² + a²) + …); the real-space
+    // tail decays with exactly ξ0 beyond a few a.
+    const double a = c.grid > 0 ? 0.5 : 0.3 * c.xi0, xi_k0 = std::sqrt(c.xi0 * c.xi0 + a * a);
+    const auto es = estimate(*c.p, c.xi0, {0.0, 0.6}, c.snapshots, 300 + static_cast<std::uint64_t>(c.xi0), c.grid, true);
+    for (std::size_t q = 0; q < es.size(); ++q) {
+      const Estimates& e = es[q];
+      std::printf("fixed amplitudes, xi0 = %.0f, uncorrelated %d%%: xi_H = %.3f +- %.3f, xi_k = %.3f +- %.3f, "
+                  "chi = %.4g, without the packing term %.3f, with d k^2 instead %.3f\n",
+                  c.xi0, q == 0 ? 0 : 60, e.xi_h.mean, e.xi_h.err, e.k.xi, e.k.xi_err, e.k.chi, e.nopack_xi, e.quad_xi);
+      EXPECT_NEAR(e.xi_h.mean, c.xi0, 0.1 * c.xi0) << "real space, xi0 = " << c.xi0 << ", case " << q;
+      // k space at ξ0 = 2: biased +15-22 % by the b S(k) background (right for ξ ≫ 1 only; an open defect,
+      // docs/analysis.md), so only ordered between its neighbours there.
+      if (c.xi0 != 2.0) {
+        EXPECT_NEAR(e.k.xi, xi_k0, 0.1 * xi_k0) << "k space, xi0 = " << c.xi0 << ", case " << q;
+      } else {
+        EXPECT_GT(e.k.xi, 1.1);
+        EXPECT_LT(e.k.xi, 3.6);
+      }
+    }
   }
 }
 
