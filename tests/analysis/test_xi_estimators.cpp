@@ -4,9 +4,9 @@
 // through a fine grid in large boxes), turned into m_i by an affine map (both estimators are invariant under
 // it), with and without an uncorrelated part.
 //   - real space (H(r) tail, heterogeneity.hpp) and k space (OZ fit of S_m(k), structure_factor.hpp) recover
-//     ξ0 = 1, 2, 4 within max(10 %, 3 errors), k space at ξ0 = 1 within 10 % (docs/analysis.md has the table);
-//   - on fixed-amplitude fields (no sample variance of the modes) real space within 10 % of ξ0 in all six
-//     cases, k space within 10 % of √(ξ0² + a²) at ξ0 = 1 and 4 (at ξ0 = 2 its b S(k) term biases it +11-19 %);
+//     ξ0 = 1, 2, 4 within max(10 %, 3 errors) (docs/analysis.md has the table);
+//   - on fixed-amplitude fields (no sample variance of the modes) real space within 10 % of ξ0 and k space
+//     within 10 % of √(ξ0² + a²) in all six cases;
 //   - a plain OZ fit without the constant, on the same data, does not (why the constant is there);
 //   - an uncorrelated field gives χ_m and ξ consistent with zero;
 //   - the jackknife errors of both cover the spread of independent realisations in about 68 % of them.
@@ -201,8 +201,8 @@ struct Estimates {
   ValueError xi_h, amp;
   XiChi k;
   double plain_xi = NAN;  // OZ fit without the constant, for contrast
-  double nopack_xi = NAN;  // OZ fit with the constant but without the packing term (printed only)
-  double quad_xi = NAN;    // with a background d k² in place of b S(k) (printed only; docs/analysis.md)
+  double nopack_xi = NAN;  // OZ fit with the constant but without the k² background (printed only)
+  double pack_xi = NAN;    // with b S(k) in place of d k² (printed only; docs/analysis.md)
 };
 
 struct Accumulators {
@@ -232,10 +232,10 @@ struct Accumulators {
     if (slope > 0 && icpt > 0) e.plain_xi = std::sqrt(slope / icpt);
     const OzFit nopack = fitOrnsteinZernike(k, S, n, 4.0);
     if (nopack.ok) e.nopack_xi = nopack.xi;
-    std::vector<double> k2(k.size());
-    for (std::size_t j = 0; j < k.size(); ++j) k2[j] = k[j] * k[j];
-    const OzFit quad = fitOrnsteinZernike(k, S, n, 4.0, k2);
-    if (quad.ok) e.quad_xi = quad.xi;
+    std::vector<double> k_again, S_again, n_again, S_pack;
+    sk.table(SIZE_MAX, k_again, S_again, n_again, &S_pack);
+    const OzFit pack = fitOrnsteinZernike(k, S, n, 4.0, S_pack);
+    if (pack.ok) e.pack_xi = pack.xi;
     return e;
   }
 };
@@ -283,22 +283,20 @@ TEST(XiEstimators, RecoverPrescribedLengths) {
       const Estimates& e = es[q];
       const double f = fractions[q];
       std::printf("xi0 = %.0f, uncorrelated %.0f%%, N = %zu: xi_H = %.3f +- %.3f, xi_k = %.3f +- %.3f, chi = %.4g, "
-                  "plain OZ xi = %.3f, without the packing term %.3f, with d k^2 instead %.3f\n",
+                  "plain OZ xi = %.3f, without the k^2 term %.3f, with b S(k) instead %.3f\n",
                   c.xi0, 100 * f, c.p->x.size(), e.xi_h.mean, e.xi_h.err, e.k.xi, e.k.xi_err, e.k.chi, e.plain_xi,
-                  e.nopack_xi, e.quad_xi);
-      // Within 10 %, or within 3 of the estimator's own errors where the box holds too few correlation volumes
-      // for 10 % (docs/analysis.md gives the measured bias of each case); k space at ξ0 = 1 within 10 %.
+                  e.nopack_xi, e.pack_xi);
+      // Within 10 %, or within 3 of the estimator's own errors where the sample variance of the box's few long
+      // modes exceeds 10 % (the bias alone is tested at 10 % on fixed-amplitude fields, below).
       EXPECT_NEAR(e.xi_h.mean, c.xi0, std::max(0.1 * c.xi0, 3 * e.xi_h.err)) << "real space, xi0 = " << c.xi0;
       EXPECT_NEAR(e.k.xi, c.xi0, std::max(0.1 * c.xi0, 3 * e.k.xi_err)) << "k space, xi0 = " << c.xi0;
-      if (c.xi0 == 1.0) {
-        EXPECT_NEAR(e.k.xi, c.xi0, 0.1 * c.xi0) << "k space, f = " << f;
-      }
       seen_h[q].push_back(e.xi_h.mean);
       seen_k[q].push_back(e.k.xi);
       EXPECT_GT(e.k.chi, 0.0);  // its jackknife error can be large here (one deviant block of 4)
       // Without the constant an uncorrelated part drags the OZ length down where it is comparable to the
-      // correlated signal in the window (small ξ0; at ξ0 = 4, χ_m dwarfs it and the plain fit gave 1.5 ξ0).
-      if (f > 0 && c.xi0 <= 2) {
+      // correlated signal in the window (ξ0 = 1: 0.49 ξ0; at ξ0 = 2 and 4, χ_m dwarfs it and the plain fit,
+      // 1/S linear in k² on the same shells, swings with the window instead: printed only).
+      if (f > 0 && c.xi0 == 1.0) {
         EXPECT_FALSE(e.plain_xi > 0.6 * c.xi0) << "a plain OZ fit should fail with an uncorrelated part";
       }
     }
@@ -313,8 +311,8 @@ TEST(XiEstimators, RecoverPrescribedLengths) {
 TEST(XiEstimators, RecoverPrescribedLengthsWithinTenPercent) {
   // The same three cases with fixed-amplitude fields (ozField): the sample variance of the modes is gone, so
   // the estimators' bias shows at the 10 % level with a few snapshots (the uncorrelated part still adds noise:
-  // 128 snapshots at ξ0 = 1). Real space within 10 % of ξ0 in all six cases, k space within 10 % of the OZ
-  // length of the smoothed spectrum, √(ξ0² + a²) = 1.04, 1.03, 1.01 ξ0, at ξ0 = 1 and 4.
+  // 128 snapshots at ξ0 = 1). Real space within 10 % of ξ0, k space within 10 % of the OZ length of the
+  // smoothed spectrum, √(ξ0² + a²) = 1.04, 1.03, 1.01 ξ0, in all six cases.
   const Packing& base = packing4000();
   const Packing p32 = shearedPacking(32000, 20), p80 = shearedPacking(80000, 20);
   struct Case {
@@ -331,17 +329,10 @@ TEST(XiEstimators, RecoverPrescribedLengthsWithinTenPercent) {
     for (std::size_t q = 0; q < es.size(); ++q) {
       const Estimates& e = es[q];
       std::printf("fixed amplitudes, xi0 = %.0f, uncorrelated %d%%: xi_H = %.3f +- %.3f, xi_k = %.3f +- %.3f, "
-                  "chi = %.4g, without the packing term %.3f, with d k^2 instead %.3f\n",
-                  c.xi0, q == 0 ? 0 : 60, e.xi_h.mean, e.xi_h.err, e.k.xi, e.k.xi_err, e.k.chi, e.nopack_xi, e.quad_xi);
+                  "chi = %.4g, without the k^2 term %.3f, with b S(k) instead %.3f\n",
+                  c.xi0, q == 0 ? 0 : 60, e.xi_h.mean, e.xi_h.err, e.k.xi, e.k.xi_err, e.k.chi, e.nopack_xi, e.pack_xi);
       EXPECT_NEAR(e.xi_h.mean, c.xi0, 0.1 * c.xi0) << "real space, xi0 = " << c.xi0 << ", case " << q;
-      // k space at ξ0 = 2: biased +15-22 % by the b S(k) background (right for ξ ≫ 1 only; an open defect,
-      // docs/analysis.md), so only ordered between its neighbours there.
-      if (c.xi0 != 2.0) {
-        EXPECT_NEAR(e.k.xi, xi_k0, 0.1 * xi_k0) << "k space, xi0 = " << c.xi0 << ", case " << q;
-      } else {
-        EXPECT_GT(e.k.xi, 1.1);
-        EXPECT_LT(e.k.xi, 3.6);
-      }
+      EXPECT_NEAR(e.k.xi, xi_k0, 0.1 * xi_k0) << "k space, xi0 = " << c.xi0 << ", case " << q;
     }
   }
 }

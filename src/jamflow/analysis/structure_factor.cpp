@@ -117,8 +117,8 @@ ShellSums fieldStructureFactor(const std::vector<double>& x, const std::vector<d
 
 namespace {
 
-// Weighted linear least squares of S = c + b S_pack + χ g(k), g = 1/(1 + k²ξ²) (b = 0 without S_pack); returns
-// χ² and sets c, b, χ.
+// Weighted linear least squares of S = c + d B(k) + χ g(k), g = 1/(1 + k²ξ²) (d = 0 without a basis B); returns
+// χ² and sets c, d, χ.
 double ozLinear(const std::vector<double>& k, const std::vector<double>& S, const std::vector<double>& Sp,
                 const std::vector<double>& wgt, std::size_t end, double xi, double& c, double& b, double& chi) {
   const bool with_pack = !Sp.empty();
@@ -200,10 +200,10 @@ OzFit fitOrnsteinZernike(const std::vector<double>& k, const std::vector<double>
     f.xi = best_xi;
     f.chi = chi;
     f.background = c;
-    f.pack_coupling = pack;
+    f.background_slope = pack;
     f.k_fit = kk[end - 1];
     f.shells = end;
-    const double next = std::min(k_max, kFitTimesXi / best_xi);
+    const double next = std::min(k_max, std::max(kFitMin, kFitTimesXi / best_xi));
     if (std::fabs(next - k_fit) < 0.5 * (kk.size() > 1 ? kk[1] - kk[0] : 0.0)) break;
     k_fit = next;
   }
@@ -249,9 +249,11 @@ void StructureFactorAccumulator::table(std::size_t leave_out, std::vector<double
 }
 
 OzFit StructureFactorAccumulator::fit(std::size_t leave_out) const {
-  std::vector<double> k, S, n, Sp;
-  table(leave_out, k, S, n, &Sp);
-  return fitOrnsteinZernike(k, S, n, dk_ * (static_cast<double>(shells_) + 0.5), Sp);
+  std::vector<double> k, S, n;
+  table(leave_out, k, S, n);
+  std::vector<double> k2(k.size());
+  for (std::size_t j = 0; j < k.size(); ++j) k2[j] = k[j] * k[j];
+  return fitOrnsteinZernike(k, S, n, dk_ * (static_cast<double>(shells_) + 0.5), k2);
 }
 
 XiChi StructureFactorAccumulator::estimate() const {

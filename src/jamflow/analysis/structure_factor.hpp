@@ -4,15 +4,18 @@
 //       lattice vectors are (L,0,0), (Δ,L,0), (0,0,L), so k·r is the same for every image of a particle.
 //   Shells of width dk = 2π/L in |k| (shell j ≥ 1: |k| ∈ [(j − ½) dk, (j + ½) dk)) up to k_max; one of each ±k
 //   pair (S_m(−k) = S_m(k)); at most `max_vectors` per shell, evenly strided through the shell's list.
-//   OZ fit: S_m(k) = c + b S(k) + χ_m / (1 + k²ξ_k²) over the shells with |k| ≤ k_fit. The constant c carries
+//   OZ fit: S_m(k) = c + d k² + χ_m / (1 + k²ξ_k²) over the shells with |k| ≤ k_fit. The constant c carries
 //       the uncorrelated part of the field (its self term); without it a large self term drags ξ_k to a fraction
-//       of the true length. S(k) = |Σ_i e^{ik·r_i}|²/N is the packing's own structure factor on the same
-//       vectors: a field sampled at the grains is seen through the packing, S_m = ρ P(k) + ∫ P(q) S(k − q),
-//       whose second part is ≈ C(0) S(k) for a field smooth on the grain scale; a jammed packing's S(k) rises
-//       from ≈ 0 to ≈ 0.5 over k < 4, which a constant cannot absorb. Weighted least squares with σ_j = S_fit(k_j) / sqrt(vectors_j · snapshots) (|F_k|² of
+//       of the true length. d k² is the smooth background of a field seen through the packing: for a field
+//       independent of the positions S_m = ρ P(k) + Σ_{q≠−k} P(q) S(k + q)/V, the packing's S(k) (≈ 0 at small
+//       k, ≈ 0.5 at k = 4) smoothed by the field's own spectrum, c + d k² + O(k⁴) at the fit's k. (b S(k) in its
+//       place is right only for ξ ≫ 1, where P is narrow: it biased ξ_k +11-19 % at ξ0 = 2 on fixed-amplitude
+//       fields, docs/analysis.md.) S(k) = |Σ_i e^{ik·r_i}|²/N is still measured and written to sk.csv.
+//       Weighted least squares with σ_j = S_fit(k_j) / sqrt(vectors_j · snapshots) (|F_k|² of
 //       a Gaussian field is exponentially distributed); (c, χ_m) are linear for fixed ξ, ξ by a scan of ln ξ
-//       and golden section (study::minimize1D). Window: k_fit = min(k_max, kFitTimesXi / ξ_k), iterated from k_max, so that the
-//       fit sees the plateau and the decay (k ξ up to ~6) at every ξ.
+//       and golden section (study::minimize1D). Window: k_fit = min(k_max, max(kFitMin, kFitTimesXi / ξ_k)),
+//       iterated from k_max: the plateau and the decay (k ξ up to ~6) at every ξ, and at least k = 2.5, so that
+//       d is fixed by the shells beyond the OZ turnover at large ξ.
 //   Errors: jackknife over contiguous blocks of snapshots (at most 8 blocks), so that correlated consecutive
 //       snapshots do not shrink the error.
 #pragma once
@@ -54,14 +57,15 @@ ShellSums fieldStructureFactor(const std::vector<double>& x, const std::vector<d
 
 struct OzFit {
   bool ok = false;
-  double xi = 0, chi = 0, background = 0, pack_coupling = 0, k_fit = 0;
+  double xi = 0, chi = 0, background = 0, background_slope = 0, k_fit = 0;  // c, d
   std::size_t shells = 0;
 };
 constexpr double kFitTimesXi = 6.0;
+constexpr double kFitMin = 2.5;
 // k, S, weight counts (vectors · snapshots) per shell.
-// With S_pack (the packing's structure factor on the same shells) the model gains a term b S_pack(k).
+// With `basis` (a value per shell; the accumulator passes k²) the model gains a term d·basis(k).
 OzFit fitOrnsteinZernike(const std::vector<double>& k, const std::vector<double>& S, const std::vector<double>& counts,
-                         double k_max, const std::vector<double>& S_pack = {});
+                         double k_max, const std::vector<double>& basis = {});
 
 struct XiChi {
   double xi, xi_err, chi, chi_err;
