@@ -292,14 +292,16 @@ def fig2(study, rows, ex, outdir):
 
 
 def fig3(study, rows, ex, outdir):
-    """The tail of H(r) beyond the packing's shells (r >= 2) on the scale of its OZ fit: r H(r) / A against
-    r / xi collapses onto exp(-r/xi) when the tail is Ornstein-Zernike; inset: xi (real space) and xi_k (S_m(k))."""
+    """The tail of H(r) beyond the packing's shells (r >= 2) on the scale of its OZ fit: r (H(r) - c0) / A against
+    r / xi (c0 the fit's finite-N offset) collapses onto exp(-r/xi) when the tail is Ornstein-Zernike; inset: xi
+    (real space) and xi_k (S_m(k))."""
     sel, main_n = main_rows(rows, ex)
     fig, ax = plt.subplots(figsize=(5.5, 4.5))
     cs = colors(len(sel))
     drawn = 0
     for r, c in zip(sel, cs):
-        xi, amp = r.get("xi"), r.get("xi_amp")
+        xi, amp, off = r.get("xi"), r.get("xi_amp"), r.get("xi_offset")
+        off = off if finite(off) else 0.0  # the fit is of H - c0 (finite-N offset, docs/analysis.md)
         t = read_table(os.path.join(study, r["dir"], "hr.csv"))
         if not (finite(xi) and finite(amp) and xi > 0 and amp > 0) or t is None or "H" not in t:
             continue
@@ -310,7 +312,7 @@ def fig3(study, rows, ex, outdir):
             if ri >= 2.0 and ci > 0 and finite(hi):
                 k = int((ri - 2.0) / 0.5)
                 n, d = shells.get(k, (0.0, 0.0))
-                shells[k] = (n + hi * ci, d + ci)
+                shells[k] = (n + (hi - off) * ci, d + ci)
         pts = [(2.0 + (k + 0.5) * 0.5, n / d) for k, (n, d) in sorted(shells.items()) if d > 0]
         pts = [(x, y) for x, y in pts if y > 0 and x <= 6 * xi + 2]
         if not pts:
@@ -319,7 +321,7 @@ def fig3(study, rows, ex, outdir):
                 label=rate_label(r["rate"]))
         drawn += 1
     ax.set_xlabel(r"$r/\xi$")
-    ax.set_ylabel(r"$r\,H(r)/A$  ($r \geq 2$)")
+    ax.set_ylabel(r"$r\,(H(r) - c_0)/A$  ($r \geq 2$)")
     if drawn:
         xs = [0.0, 8.0]
         ax.plot(xs, [math.exp(-x) for x in xs], "k--", lw=0.8, label=r"$e^{-r/\xi}$")

@@ -127,6 +127,11 @@ double ampFit(const HrTable& t, double r_min) {
   return f.ok ? f.amplitude : kNaN;
 }
 
+double offsetFit(const HrTable& t, double r_min) {
+  const TailFit f = fitCorrelationTail(t, 2.0 * r_min, 2.0 * t.r.back());
+  return f.ok ? f.offset : kNaN;
+}
+
 double xiZeroCrossing(const HrTable& t, double r_min) {
   const Shells s = coarseShells(t, r_min);
   for (std::size_t k = 1; k < s.h.size(); ++k)
@@ -214,6 +219,7 @@ ValueError HrAccumulator::jackknife(double (*estimator)(const HrTable&, double))
 ValueError HrAccumulator::xi() const { return jackknife(&xiFit); }
 ValueError HrAccumulator::xiZero() const { return jackknife(&xiZeroCrossing); }
 ValueError HrAccumulator::xiAmplitude() const { return jackknife(&ampFit); }
+ValueError HrAccumulator::xiOffset() const { return jackknife(&offsetFit); }
 
 std::string HrAccumulator::csv() const {
   const HrTable t = table();

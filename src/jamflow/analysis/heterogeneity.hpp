@@ -63,6 +63,7 @@ class HrAccumulator {
   ValueError xi() const;      // tail (OZ) estimator, jackknife error
   ValueError xiZero() const;  // first zero crossing, jackknife error
   ValueError xiAmplitude() const;  // A of the tail fit
+  ValueError xiOffset() const;     // c0 of the tail fit: the fit is of H − c0
   std::size_t blocks() const;
   double rMin() const { return r_min_; }
   std::string csv() const;        // r,H,pair_count,H_err

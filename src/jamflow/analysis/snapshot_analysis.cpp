@@ -49,9 +49,11 @@ std::string SnapshotAnalysis::summaryMembers() const {
   const bool any = snapshots() > 0, any_k = !q6_.empty();
   const ValueError nan{NAN, NAN};
   const ValueError xi = any ? hr_.xi() : nan, amp = any ? hr_.xiAmplitude() : nan, xi0 = any ? hr_.xiZero() : nan;
+  const ValueError off = any ? hr_.xiOffset() : nan;
   const XiChi k = any_k ? sk_.estimate() : XiChi{NAN, NAN, NAN, NAN};
   const ValueError q = any_k ? q6() : nan, l = any_k ? layering() : nan;
-  return member("xi", xi.mean, xi.err) + member("xi_amp", amp.mean, amp.err) + member("xi_zero", xi0.mean, xi0.err) +
+  return member("xi", xi.mean, xi.err) + member("xi_amp", amp.mean, amp.err) + member("xi_offset", off.mean, off.err) +
+         member("xi_zero", xi0.mean, xi0.err) +
          member("xi_k", k.xi, k.xi_err) + member("chi_m", k.chi, k.chi_err) + member("q6", q.mean, q.err) +
          member("layering", l.mean, l.err) + fmt::format("\"ordered\": {},\n  ", ordered() ? "true" : "false");
 }

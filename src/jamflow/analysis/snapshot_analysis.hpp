@@ -37,7 +37,7 @@ class SnapshotAnalysis {
   ValueError q6() const;
   ValueError layering() const;
 
-  // "xi", "xi_amp", "xi_zero", "xi_k", "chi_m", "q6", "layering" ({"mean", "err"}) and "ordered", as JSON
+  // "xi", "xi_amp", "xi_offset", "xi_zero", "xi_k", "chi_m", "q6", "layering" ({"mean", "err"}) and "ordered", as JSON
   // members without the enclosing braces, one per line, each followed by ",\n  ".
   std::string summaryMembers() const;
   void writeFiles(const std::string& dir) const;  // hr.csv, sk.csv

@@ -108,6 +108,7 @@ bool readPointSummary(const std::string& point_dir, PointResult& r) {
     r.xi = src.meanAt("xi");
     r.xi_err = src.errAt("xi");
     r.xi_amp = src.meanAt("xi_amp");
+    r.xi_offset = src.meanAt("xi_offset");
     r.xi_k = src.meanAt("xi_k");
     r.xi_k_err = src.errAt("xi_k");
     r.chi_m = src.meanAt("chi_m");
@@ -165,6 +166,7 @@ const std::vector<Column>& csvColumns() {
       {"xi_collapse", &PointResult::xi_collapse},
       {"xi_collapse_err", &PointResult::xi_collapse_err},
       {"xi_amp", &PointResult::xi_amp},
+      {"xi_offset", &PointResult::xi_offset},
       {"xi_k", &PointResult::xi_k},
       {"xi_k_err", &PointResult::xi_k_err},
       {"chi_m", &PointResult::chi_m},

@@ -30,7 +30,7 @@ struct PointResult {
   double tau = kNaN, tau_err = kNaN, tau_int = kNaN, tau_collapse = kNaN, tau_collapse_err = kNaN;
   double D = kNaN, D_err = kNaN, D_y = kNaN, D_y_err = kNaN, D_z = kNaN, D_z_err = kNaN;
   double l_c = kNaN, l_c_err = kNaN, xi = kNaN, xi_err = kNaN, xi_collapse = kNaN, xi_collapse_err = kNaN;
-  double xi_amp = kNaN, xi_k = kNaN, xi_k_err = kNaN, chi_m = kNaN, chi_m_err = kNaN;
+  double xi_amp = kNaN, xi_offset = kNaN, xi_k = kNaN, xi_k_err = kNaN, chi_m = kNaN, chi_m_err = kNaN;
   double q6 = kNaN, layering = kNaN, ordered = kNaN;  // ordered: 1 / 0 (NaN: not measured)
   double measured_strain = kNaN, max_profile_deviation = kNaN, energy_balance = kNaN;
   double steps = kNaN, wall_seconds = kNaN, ns_per_particle_step = kNaN;
