@@ -117,15 +117,15 @@ ShellSums fieldStructureFactor(const std::vector<double>& x, const std::vector<d
 
 namespace {
 
-// Weighted linear least squares of S = c + d B(k) + χ g(k), g = 1/(1 + k²ξ²) (d = 0 without a basis B); returns
-// χ² and sets c, d, χ.
-double ozLinear(const std::vector<double>& k, const std::vector<double>& S, const std::vector<double>& Sp,
+// Weighted linear least squares of S = c + b B(k) + χ g(k), g = 1/(1 + k²ξ²) (b = 0 without a basis B; the
+// accumulator passes B = k², so b is the d of the header); returns χ² and sets c, b, χ.
+double ozLinear(const std::vector<double>& k, const std::vector<double>& S, const std::vector<double>& B,
                 const std::vector<double>& wgt, std::size_t end, double xi, double& c, double& b, double& chi) {
-  const bool with_pack = !Sp.empty();
-  const int m = with_pack ? 3 : 2;
+  const bool with_basis = !B.empty();
+  const int m = with_basis ? 3 : 2;
   double A[3][3] = {}, y[3] = {};
   for (std::size_t j = 0; j < end; ++j) {
-    const double basis[3] = {1.0, 1.0 / (1.0 + k[j] * k[j] * xi * xi), with_pack ? Sp[j] : 0.0};
+    const double basis[3] = {1.0, 1.0 / (1.0 + k[j] * k[j] * xi * xi), with_basis ? B[j] : 0.0};
     for (int a = 0; a < m; ++a) {
       y[a] += wgt[j] * basis[a] * S[j];
       for (int d = 0; d < m; ++d) A[a][d] += wgt[j] * basis[a] * basis[d];
@@ -153,10 +153,10 @@ double ozLinear(const std::vector<double>& k, const std::vector<double>& S, cons
   }
   c = x[0];
   chi = x[1];
-  b = with_pack ? x[2] : 0.0;
+  b = with_basis ? x[2] : 0.0;
   double q = 0;
   for (std::size_t j = 0; j < end; ++j) {
-    const double res = S[j] - c - b * (with_pack ? Sp[j] : 0.0) - chi / (1.0 + k[j] * k[j] * xi * xi);
+    const double res = S[j] - c - b * (with_basis ? B[j] : 0.0) - chi / (1.0 + k[j] * k[j] * xi * xi);
     q += wgt[j] * res * res;
   }
   return q;
@@ -165,15 +165,15 @@ double ozLinear(const std::vector<double>& k, const std::vector<double>& S, cons
 }  // namespace
 
 OzFit fitOrnsteinZernike(const std::vector<double>& k, const std::vector<double>& S, const std::vector<double>& counts,
-                         double k_max, const std::vector<double>& S_pack) {
+                         double k_max, const std::vector<double>& basis) {
   OzFit f;
-  std::vector<double> kk, ss, nn, sp;
+  std::vector<double> kk, ss, nn, bb;
   for (std::size_t j = 0; j < k.size(); ++j)
     if (counts[j] > 0 && std::isfinite(S[j]) && std::isfinite(k[j])) {
       kk.push_back(k[j]);
       ss.push_back(S[j]);
       nn.push_back(counts[j]);
-      if (!S_pack.empty()) sp.push_back(S_pack[j]);
+      if (!basis.empty()) bb.push_back(basis[j]);
     }
   if (kk.size() < 4) return f;
   const double xi_lo = 0.02, xi_hi = 4.0 / kk.front();  // up to k_min ξ = 4: the plateau must be in view
@@ -185,14 +185,14 @@ OzFit fitOrnsteinZernike(const std::vector<double>& k, const std::vector<double>
     // Weights from a first unweighted-by-model pass (σ ∝ S_j), then from the fit itself.
     std::vector<double> wgt(end);
     for (std::size_t j = 0; j < end; ++j) wgt[j] = nn[j] / std::max(ss[j] * ss[j], 1e-300);
-    double best_xi = xi_lo, c = 0, pack = 0, chi = 0;
+    double best_xi = xi_lo, c = 0, slope = 0, chi = 0;
     for (int it = 0; it < 2; ++it) {
-      auto q = [&](double lx) { return ozLinear(kk, ss, sp, wgt, end, std::exp(lx), c, pack, chi); };
+      auto q = [&](double lx) { return ozLinear(kk, ss, bb, wgt, end, std::exp(lx), c, slope, chi); };
       const study::Minimum1D m = study::minimize1D(q, std::log(xi_lo), std::log(xi_hi), 201, 1e-9);
       best_xi = std::exp(m.x);
       q(std::log(best_xi));
       for (std::size_t j = 0; j < end; ++j) {
-        const double model = c + pack * (sp.empty() ? 0.0 : sp[j]) + chi / (1.0 + kk[j] * kk[j] * best_xi * best_xi);
+        const double model = c + slope * (bb.empty() ? 0.0 : bb[j]) + chi / (1.0 + kk[j] * kk[j] * best_xi * best_xi);
         wgt[j] = nn[j] / std::max(model * model, 1e-300);
       }
     }
@@ -200,7 +200,7 @@ OzFit fitOrnsteinZernike(const std::vector<double>& k, const std::vector<double>
     f.xi = best_xi;
     f.chi = chi;
     f.background = c;
-    f.background_slope = pack;
+    f.background_slope = slope;
     f.k_fit = kk[end - 1];
     f.shells = end;
     const double next = std::min(k_max, std::max(kFitMin, kFitTimesXi / best_xi));
