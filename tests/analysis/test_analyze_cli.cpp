@@ -97,7 +97,9 @@ TEST_F(AnalyzeCli, RunWritesDynamicsFiles) {
 TEST_F(AnalyzeCli, InPlaceTouchesOnlyItsOwnFiles) {
   const fs::path d = base_ / "run";
   const std::string summary = slurp(d / "summary.json"), config = slurp(d / "config.toml"),
-                    thermo = slurp(d / "thermo.csv"), vacf = slurp(d / "vacf.csv");
+                    thermo = slurp(d / "thermo.csv"), vacf = slurp(d / "vacf.csv"), hr = slurp(d / "hr.csv"),
+                    sk = slurp(d / "sk.csv");
+  ASSERT_FALSE(hr.empty());
   const Result r = run("analyze --quiet " + d.string());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(slurp(d / "summary.json"), summary);
@@ -106,7 +108,9 @@ TEST_F(AnalyzeCli, InPlaceTouchesOnlyItsOwnFiles) {
   EXPECT_EQ(slurp(d / "vacf.csv"), vacf);
   EXPECT_TRUE(fs::exists(d / "analysis.json"));
   EXPECT_TRUE(fs::exists(d / "frame_0003.png"));  // the last frame (4 frames, the first in the warm-up)
-  // The recomputed H(r) equals the run's own: RecomputedHrMatchesTheRun (into another directory).
+  // In place, analyze rewrites hr.csv and sk.csv: from the same frames they are the run's own, byte for byte.
+  EXPECT_EQ(slurp(d / "hr.csv"), hr);
+  EXPECT_EQ(slurp(d / "sk.csv"), sk);
 }
 
 TEST_F(AnalyzeCli, RecomputedHrMatchesTheRun) {
@@ -129,7 +133,8 @@ TEST_F(AnalyzeCli, RecomputedHrMatchesTheRun) {
     const auto at = m.find("\"mean\": ");
     return at == std::string::npos ? NAN : std::strtod(m.c_str() + at + 8, nullptr);
   };
-  for (const char* key : {"\"xi\"", "\"xi_amp\"", "\"xi_zero\"", "\"xi_k\"", "\"chi_m\"", "\"q6\"", "\"layering\""}) {
+  for (const char* key : {"\"xi\"", "\"xi_amp\"", "\"xi_offset\"", "\"xi_zero\"", "\"xi_k\"", "\"chi_m\"", "\"q6\"",
+                          "\"layering\""}) {
     ASSERT_FALSE(member(s, key).empty()) << key;
     const double want = mean(s, key), got = mean(a, key);
     if (std::isnan(want)) {
