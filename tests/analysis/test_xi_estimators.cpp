@@ -213,10 +213,11 @@ struct Accumulators {
     sk.add(fieldStructureFactor(p.x, p.y, p.z, dm, p.box));
   }
   Estimates result() const {
-    Estimates e{hr.xi(), hr.xiAmplitude(), sk.estimate()};
+    const TailEstimate tail = hr.tail();
+    Estimates e{tail.xi, tail.amplitude, sk.estimate()};
     // Plain OZ, S = χ/(1 + k²ξ²): 1/S is linear in k², fitted on the same shells as the full fit.
-    std::vector<double> k, S, n;
-    sk.table(SIZE_MAX, k, S, n);
+    std::vector<double> k, S, n, S_pack;
+    sk.table(SIZE_MAX, k, S, n, &S_pack);
     const OzFit full = sk.fit();
     double sx = 0, sy = 0, sxx = 0, sxy = 0, m = 0;
     for (std::size_t j = 0; j < k.size(); ++j)
@@ -232,8 +233,6 @@ struct Accumulators {
     if (slope > 0 && icpt > 0) e.plain_xi = std::sqrt(slope / icpt);
     const OzFit nopack = fitOrnsteinZernike(k, S, n, 4.0);
     if (nopack.ok) e.nopack_xi = nopack.xi;
-    std::vector<double> k_again, S_again, n_again, S_pack;
-    sk.table(SIZE_MAX, k_again, S_again, n_again, &S_pack);
     const OzFit pack = fitOrnsteinZernike(k, S, n, 4.0, S_pack);
     if (pack.ok) e.pack_xi = pack.xi;
     return e;

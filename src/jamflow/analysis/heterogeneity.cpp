@@ -122,16 +122,6 @@ double xiFit(const HrTable& t, double r_min) {
   return f.ok ? f.xi : kNaN;
 }
 
-double ampFit(const HrTable& t, double r_min) {
-  const TailFit f = fitCorrelationTail(t, 2.0 * r_min, 2.0 * t.r.back());
-  return f.ok ? f.amplitude : kNaN;
-}
-
-double offsetFit(const HrTable& t, double r_min) {
-  const TailFit f = fitCorrelationTail(t, 2.0 * r_min, 2.0 * t.r.back());
-  return f.ok ? f.offset : kNaN;
-}
-
 double xiZeroCrossing(const HrTable& t, double r_min) {
   const Shells s = coarseShells(t, r_min);
   for (std::size_t k = 1; k < s.h.size(); ++k)
@@ -216,10 +206,24 @@ ValueError HrAccumulator::jackknife(double (*estimator)(const HrTable&, double))
   return {mean, jackknifeError(loo)};
 }
 
-ValueError HrAccumulator::xi() const { return jackknife(&xiFit); }
+ValueError HrAccumulator::xi() const { return tail().xi; }
 ValueError HrAccumulator::xiZero() const { return jackknife(&xiZeroCrossing); }
-ValueError HrAccumulator::xiAmplitude() const { return jackknife(&ampFit); }
-ValueError HrAccumulator::xiOffset() const { return jackknife(&offsetFit); }
+
+TailEstimate HrAccumulator::tail() const {
+  // One fit per (leave-out) table gives ξ, A and c0 together.
+  auto fit = [this](const HrTable& t) { return fitCorrelationTail(t, 2.0 * r_min_, 2.0 * t.r.back()); };
+  auto part = [](const TailFit& f, double TailFit::*member) { return f.ok ? f.*member : kNaN; };
+  const TailFit all = fit(table());
+  std::vector<TailFit> loo;
+  if (blocks() >= 2)
+    for (std::size_t b = 0; b < blocks(); ++b) loo.push_back(fit(table(b)));
+  auto estimate = [&](double TailFit::*member) {
+    std::vector<double> v;
+    for (const TailFit& f : loo) v.push_back(part(f, member));
+    return ValueError{part(all, member), jackknifeError(v)};
+  };
+  return {estimate(&TailFit::xi), estimate(&TailFit::amplitude), estimate(&TailFit::offset)};
+}
 
 std::string HrAccumulator::csv() const {
   const HrTable t = table();

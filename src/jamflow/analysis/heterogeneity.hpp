@@ -48,6 +48,9 @@ struct TailFit {
   double xi = 0, amplitude = 0, r_lo = 0, r_hi = 0, offset = 0;  // offset: c0 below
 };
 TailFit fitCorrelationTail(const HrTable& t, double r_lo, double box_length);
+struct TailEstimate {
+  ValueError xi, amplitude, offset;
+};
 
 class HrAccumulator {
  public:
@@ -62,8 +65,7 @@ class HrAccumulator {
   HrTable table(std::size_t leave_out) const;  // all but jackknife block leave_out
   ValueError xi() const;      // tail (OZ) estimator, jackknife error
   ValueError xiZero() const;  // first zero crossing, jackknife error
-  ValueError xiAmplitude() const;  // A of the tail fit
-  ValueError xiOffset() const;     // c0 of the tail fit: the fit is of H − c0
+  TailEstimate tail() const;  // ξ, A and c0 of the tail fit (the fit is of H − c0), jackknife errors
   std::size_t blocks() const;
   double rMin() const { return r_min_; }
   std::string csv() const;        // r,H,pair_count,H_err

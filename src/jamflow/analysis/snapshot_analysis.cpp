@@ -48,8 +48,8 @@ bool SnapshotAnalysis::ordered() const {
 std::string SnapshotAnalysis::summaryMembers() const {
   const bool any = snapshots() > 0, any_k = !q6_.empty();
   const ValueError nan{NAN, NAN};
-  const ValueError xi = any ? hr_.xi() : nan, amp = any ? hr_.xiAmplitude() : nan, xi0 = any ? hr_.xiZero() : nan;
-  const ValueError off = any ? hr_.xiOffset() : nan;
+  const TailEstimate tail = any ? hr_.tail() : TailEstimate{nan, nan, nan};
+  const ValueError &xi = tail.xi, &amp = tail.amplitude, &off = tail.offset, xi0 = any ? hr_.xiZero() : nan;
   const XiChi k = any_k ? sk_.estimate() : XiChi{NAN, NAN, NAN, NAN};
   const ValueError q = any_k ? q6() : nan, l = any_k ? layering() : nan;
   return member("xi", xi.mean, xi.err) + member("xi_amp", amp.mean, amp.err) + member("xi_offset", off.mean, off.err) +
