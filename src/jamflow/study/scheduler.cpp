@@ -71,6 +71,7 @@ void CorePool::rebalance() {
 }
 
 double simulateMakespan(const std::vector<ChainWork>& chains, int cores) {
+  // The pool itself decides the threads (the policy is written once); this loop only advances time.
   cores = std::max(1, cores);
   std::vector<std::size_t> order(chains.size());
   std::iota(order.begin(), order.end(), 0);
@@ -78,16 +79,17 @@ double simulateMakespan(const std::vector<ChainWork>& chains, int cores) {
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return total(a) > total(b); });
   const int workers = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(cores), chains.size()));
   if (workers == 0) return 0.0;
+  CorePool pool(cores, workers);
   struct Worker {
     int chain = -1;
     std::size_t point = 0;
     double left = 0.0;  // single-thread seconds left in the current point
-    int threads = 1;
   };
   std::vector<Worker> w(static_cast<std::size_t>(workers));
   std::size_t next = 0;
-  int spare = cores - workers;
-  auto startNext = [&](Worker& k) {
+  auto nOf = [&](const Worker& k) { return chains[static_cast<std::size_t>(k.chain)].n[k.point]; };
+  auto startNext = [&](int id) {  // the worker's next point (its chain's, else a new chain's), or retire
+    Worker& k = w[static_cast<std::size_t>(id)];
     while (true) {
       if (k.chain >= 0 && k.point + 1 < chains[static_cast<std::size_t>(k.chain)].seconds.size()) {
         ++k.point;
@@ -97,50 +99,34 @@ double simulateMakespan(const std::vector<ChainWork>& chains, int cores) {
         if (chains[static_cast<std::size_t>(k.chain)].seconds.empty()) continue;
       } else {
         k.chain = -1;
+        pool.retire(id);
         return;
       }
       k.left = chains[static_cast<std::size_t>(k.chain)].seconds[k.point];
-      k.threads = 1;
+      pool.startPoint(id, nOf(k));
       return;
     }
   };
-  auto nOf = [&](const Worker& k) { return chains[static_cast<std::size_t>(k.chain)].n[k.point]; };
-  auto rebalance = [&] {
-    while (spare > 0) {
-      Worker* best = nullptr;
-      double g = 0.0;
-      for (auto& k : w)
-        if (k.chain >= 0) {
-          const double gk = marginalGain(nOf(k), k.threads, cores);
-          if (gk > g) {
-            g = gk;
-            best = &k;
-          }
-        }
-      if (!best) return;
-      ++best->threads;
-      --spare;
-    }
-  };
-  for (auto& k : w) startNext(k);
-  rebalance();
+  auto speed = [&](int id) { return threadSpeedup(nOf(w[static_cast<std::size_t>(id)]), pool.budget(id)->load()); };
+  for (int id = 0; id < workers; ++id) startNext(id);
   double now = 0.0;
   while (true) {
     double dt = std::numeric_limits<double>::infinity();
-    for (const auto& k : w)
-      if (k.chain >= 0) dt = std::min(dt, k.left / threadSpeedup(nOf(k), k.threads));
+    for (int id = 0; id < workers; ++id)
+      if (w[static_cast<std::size_t>(id)].chain >= 0) dt = std::min(dt, w[static_cast<std::size_t>(id)].left / speed(id));
     if (!(dt < std::numeric_limits<double>::infinity())) break;
     now += dt;
-    for (auto& k : w) {
+    std::vector<int> done;
+    for (int id = 0; id < workers; ++id) {
+      Worker& k = w[static_cast<std::size_t>(id)];
       if (k.chain < 0) continue;
-      k.left -= dt * threadSpeedup(nOf(k), k.threads);
-      if (k.left <= 1e-12 * std::max(1.0, now)) {
-        spare += k.threads - 1;
-        startNext(k);
-        if (k.chain < 0) spare += 1;
-      }
+      k.left -= dt * speed(id);
+      if (k.left <= 1e-12 * std::max(1.0, now)) done.push_back(id);
     }
-    rebalance();
+    for (int id : done) {  // budgets change only after every point has advanced by dt
+      pool.endPoint(id);
+      startNext(id);
+    }
   }
   return now;
 }

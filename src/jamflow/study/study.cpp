@@ -20,6 +20,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <numeric>
 #include <thread>
 
 #include "jamflow/errors.hpp"
@@ -406,7 +407,6 @@ int studyCommand(const StudyOptions& opts) {
                 opts.study_path.c_str(), dir.c_str(), spec.points.size(), spec.chains.size());
     std::printf("%-30s %8s %9s %8s %8s %12s %12s %8s %14s\n", "point", "N", "rate", "warmup", "strain", "steps",
                 "part.-steps", "status", "est. time");
-    std::vector<double> chain_cost(spec.chains.size(), 0.0);
     std::vector<ChainWork> chain_work(spec.chains.size());
     double all_ps = 0.0, left_ps = 0.0;
     for (std::size_t i = 0; i < spec.points.size(); ++i) {
@@ -421,7 +421,6 @@ int studyCommand(const StudyOptions& opts) {
       double t = left_p * speed.at(p.n) * 1e-9;
       if (p.position == 0 && (states[i].status == Status::New || states[i].status == Status::Stale))
         t += speed.init_ns_per_particle * static_cast<double>(p.n) * 1e-9;
-      chain_cost[static_cast<std::size_t>(p.chain)] += t;
       chain_work[static_cast<std::size_t>(p.chain)].n.push_back(p.n);
       chain_work[static_cast<std::size_t>(p.chain)].seconds.push_back(t);
       all_ps += ps;
@@ -430,6 +429,8 @@ int studyCommand(const StudyOptions& opts) {
                   rateLabel(p.rate).c_str(), p.warmup_strain, p.strain, static_cast<double>(steps), ps,
                   statusName(states[i].status), formatDuration(t).c_str());
     }
+    std::vector<double> chain_cost;
+    for (const ChainWork& c : chain_work) chain_cost.push_back(std::accumulate(c.seconds.begin(), c.seconds.end(), 0.0));
     const double wall = pooled ? simulateMakespan(chain_work, total) : makespan(chain_cost, jobs);
     double cpu = 0.0;
     for (double c : chain_cost) cpu += c;
