@@ -107,6 +107,25 @@ int runCommand(const RunOptions& opts) {
   if (!opts.config_path.empty()) cfg = loadConfigFile(opts.config_path);
   for (const auto& o : opts.overrides) applyOverride(cfg, o);
   cfg.validate();
+
+  const bool exists = fs::exists(opts.output_dir);
+  if (exists && !fs::is_directory(opts.output_dir))
+    throw InputError(fmt::format("output '{}' exists and is not a directory", opts.output_dir));
+  if (exists && !opts.resume && !opts.force && !fs::is_empty(opts.output_dir))
+    throw InputError(fmt::format("output directory '{}' exists: use --resume to continue it or --force to replace it",
+                                 opts.output_dir));
+  if (!exists && opts.resume) throw InputError(fmt::format("--resume: no run directory '{}'", opts.output_dir));
+  if (opts.resume) {  // the run's own config, which the given one may only repeat
+    const Config stored = loadConfigFile(dir.path("config.toml"));
+    if (opts.config_path.empty() && opts.overrides.empty()) {
+      cfg = stored;
+    } else if (const std::string key = cfg.firstPhysicsDifference(stored); !key.empty()) {
+      throw InputError(fmt::format("--resume: the given config changes {} from the run in '{}'; start a new "
+                                   "run (or --from) instead",
+                                   key, opts.output_dir));
+    }
+    cfg.validate();
+  }
   // Threads: --threads, else OMP_NUM_THREADS, else as many as pay at this N (thread_model.hpp); a study passes
   // its own count and may change it while the point runs (thread_budget).
   int threads_now = opts.threads;
@@ -116,13 +135,7 @@ int runCommand(const RunOptions& opts) {
     if (env && std::atoi(env) > 0) {
       threads_now = std::atoi(env);
     } else {
-      std::int64_t n = cfg.n;
-      if (opts.resume && fs::exists(dir.path("config.toml"))) {
-        try {
-          n = loadConfigFile(dir.path("config.toml")).n;
-        } catch (const std::exception&) {  // reported below, where the resume reads it
-        }
-      }
+      const std::int64_t n = cfg.n;
       threads_now = usefulThreads(n, cores);
       if (threads_now < cores && !opts.quiet)
         std::fprintf(stderr, "jamflow: N = %lld runs on %d of %d cores: one more thread would gain under %.0f %% at "
@@ -132,14 +145,6 @@ int runCommand(const RunOptions& opts) {
   }
   omp_set_num_threads(threads_now);
   int threads_most = threads_now;
-
-  const bool exists = fs::exists(opts.output_dir);
-  if (exists && !fs::is_directory(opts.output_dir))
-    throw InputError(fmt::format("output '{}' exists and is not a directory", opts.output_dir));
-  if (exists && !opts.resume && !opts.force && !fs::is_empty(opts.output_dir))
-    throw InputError(fmt::format("output directory '{}' exists: use --resume to continue it or --force to replace it",
-                                 opts.output_dir));
-  if (!exists && opts.resume) throw InputError(fmt::format("--resume: no run directory '{}'", opts.output_dir));
 
   // Where a checkpoint fixes the system's config, the System is replaced in place (destroyed first, then
   // built again in the same storage, to which `sys` keeps referring): never two copies of the state at once.
@@ -152,16 +157,6 @@ int runCommand(const RunOptions& opts) {
   RunState state;
   std::string resumed_from;
   if (opts.resume) {
-    const Config stored = loadConfigFile(dir.path("config.toml"));
-    if (opts.config_path.empty() && opts.overrides.empty()) {
-      cfg = stored;
-    } else if (const std::string key = cfg.firstPhysicsDifference(stored); !key.empty()) {
-      throw InputError(fmt::format("--resume: the given config changes {} from the run in '{}'; start a new "
-                                   "run (or --from) instead",
-                                   key, opts.output_dir));
-    }
-    cfg.validate();
-    rebuildSystem(cfg);
     findCheckpoint(dir, resumed_from);
     deserializeCheckpointFile(resumed_from, sys, state);
     const std::string current = dir.path("checkpoint.bin");
