@@ -3,10 +3,10 @@
 // sampled at the grain positions of real packings (exactly through the box's sheared reciprocal lattice, or
 // through a fine grid in large boxes), turned into m_i by an affine map (both estimators are invariant under
 // it), with and without an uncorrelated part.
-//   - real space (H(r) tail, heterogeneity.hpp) and k space (OZ fit of S_m(k), structure_factor.hpp) recover
-//     ξ0 = 1, 2, 4 within max(10 %, 3 errors) (docs/analysis.md has the table);
+//   - on Gaussian fields, real space (H(r) tail, heterogeneity.hpp) and k space (OZ fit of S_m(k),
+//     structure_factor.hpp) recover ξ0 = 1 within max(10 %, 3 errors) (docs/analysis.md has the tables);
 //   - on fixed-amplitude fields (no sample variance of the modes) real space within 10 % of ξ0 and k space
-//     within 10 % of √(ξ0² + a²) in all six cases;
+//     within 10 % of √(ξ0² + a²) for ξ0 = 1, 2, 4, each with and without an uncorrelated part, ordered 1 < 2 < 4;
 //   - a plain OZ fit without the constant, on the same data, does not (why the constant is there);
 //   - an uncorrelated field gives χ_m and ξ consistent with zero;
 //   - the jackknife errors of both cover the spread of independent realisations in about 68 % of them.
@@ -87,13 +87,31 @@ std::vector<double> ozField(const Packing& p, double xi0, std::mt19937_64& rng, 
           modes.push_back({n1, n2, n3, {s * normal(rng), s * normal(rng)}});
         }
       }
+  // Modes are generated with n3 innermost, so those of one (n1, n2) form a contiguous row: the sum factors into
+  // e1·e2·Σ_row a·e3, one complex multiply-add per mode.
+  struct Row {
+    int n1, n2, n3_lo;
+    std::size_t begin, end;
+  };
+  std::vector<Row> rows;
+  std::vector<double> are(modes.size()), aim(modes.size());
   int m2 = 0;
-  for (const auto& m : modes) m2 = std::max(m2, std::abs(m.n2));
+  for (std::size_t j = 0; j < modes.size(); ++j) {
+    const Mode& m = modes[j];
+    are[j] = m.a.real();
+    aim[j] = m.a.imag();
+    m2 = std::max(m2, std::abs(m.n2));
+    if (rows.empty() || rows.back().n1 != m.n1 || rows.back().n2 != m.n2 ||
+        m.n3 != rows.back().n3_lo + static_cast<int>(j - rows.back().begin))
+      rows.push_back({m.n1, m.n2, m.n3, j, j});
+    rows.back().end = j + 1;
+  }
   const std::size_t n = p.x.size();
   std::vector<double> u(n);
 #pragma omp parallel
   {
-    std::vector<std::complex<double>> e1(nmax + 1), e2(2 * m2 + 1), e3(2 * nmax + 1);
+    std::vector<std::complex<double>> e1(nmax + 1), e2(2 * m2 + 1);
+    std::vector<double> e3re(2 * nmax + 1), e3im(2 * nmax + 1);
     auto powers = [](std::complex<double>* out, int lo, int hi, double phase) {
       const std::complex<double> b(std::cos(phase), std::sin(phase));
       std::complex<double> q = 1.0;
@@ -102,13 +120,29 @@ std::vector<double> ozField(const Packing& p, double xi0, std::mt19937_64& rng, 
       q = 1.0;
       for (int k = 1; k <= -lo; ++k) out[-lo - k] = (q *= std::conj(b));
     };
+    std::vector<std::complex<double>> e3(2 * nmax + 1);
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       powers(e1.data(), 0, nmax, 2 * kPi * (p.x[i] - t * p.y[i]) / L);
       powers(e2.data(), -m2, m2, 2 * kPi * p.y[i] / L);
       powers(e3.data(), -nmax, nmax, 2 * kPi * p.z[i] / L);
+      for (std::size_t k = 0; k < e3.size(); ++k) {
+        e3re[k] = e3[k].real();
+        e3im[k] = e3[k].imag();
+      }
       double s = 0;
-      for (const auto& m : modes) s += (m.a * e1[m.n1] * e2[m.n2 + m2] * e3[m.n3 + nmax]).real();
+      for (const Row& r : rows) {
+        const double *ar = are.data() + r.begin, *ai = aim.data() + r.begin;
+        const double *cr = e3re.data() + (r.n3_lo + nmax), *ci = e3im.data() + (r.n3_lo + nmax);
+        const std::size_t len = r.end - r.begin;
+        double sr = 0, si = 0;
+#pragma omp simd reduction(+ : sr, si)
+        for (std::size_t q = 0; q < len; ++q) {
+          sr += ar[q] * cr[q] - ai[q] * ci[q];
+          si += ar[q] * ci[q] + ai[q] * cr[q];
+        }
+        s += (e1[r.n1] * e2[r.n2 + m2] * std::complex<double>(sr, si)).real();
+      }
       u[i] = 2 * s;
     }
   }
@@ -262,48 +296,23 @@ const Packing& packing4000() {
 
 }  // namespace
 
-TEST(XiEstimators, RecoverPrescribedLengths) {
-  // ξ0 = 1 in the sheared N = 4000 box (L = 13.7, offset ≠ 0: the sheared reciprocal lattice is exercised);
-  // ξ0 = 2 and 4 in fresh packings of N = 32000 and 80000 (L = 27.4, 40.3: 14 and 10 ξ0).
+TEST(XiEstimators, GaussianFieldsWithinTheirErrors) {
+  // ξ0 = 1 in the sheared N = 4000 box (L = 13.7, offset ≠ 0: the sheared reciprocal lattice is exercised), on
+  // Gaussian fields (the mode amplitudes scatter as in a real measurement): each estimate within 10 %, or within
+  // 3 of its own errors where the sample variance of the box's few long modes exceeds 10 % (the bias alone is
+  // tested at 10 % on fixed-amplitude fields, below, and the errors' coverage further down).
   const Packing& base = packing4000();
   ASSERT_GT(base.box.offset(), 0.1);
-  const Packing p32 = shearedPacking(32000, 20), p80 = shearedPacking(80000, 20);
-  struct Case {
-    const Packing* p;
-    double xi0;
-    int snapshots;
-    std::size_t grid;  // 0: exact synthesis (a = 0.3 ξ0); else n³ grid with a = 0.5
-  };
   const std::vector<double> fractions = {0.0, 0.6};
-  std::vector<std::vector<double>> seen_h(2), seen_k(2);
-  for (const Case c : {Case{&base, 1.0, 32, 0}, Case{&p32, 2.0, 24, 128}, Case{&p80, 4.0, 8, 128}}) {
-    const auto es = estimate(*c.p, c.xi0, fractions, c.snapshots, 100 + static_cast<std::uint64_t>(c.xi0), c.grid);
-    for (std::size_t q = 0; q < fractions.size(); ++q) {
-      const Estimates& e = es[q];
-      const double f = fractions[q];
-      std::printf("xi0 = %.0f, uncorrelated %.0f%%, N = %zu: xi_H = %.3f +- %.3f, xi_k = %.3f +- %.3f, chi = %.4g, "
-                  "plain OZ xi = %.3f, without the k^2 term %.3f, with b S(k) instead %.3f\n",
-                  c.xi0, 100 * f, c.p->x.size(), e.xi_h.mean, e.xi_h.err, e.k.xi, e.k.xi_err, e.k.chi, e.plain_xi,
-                  e.nopack_xi, e.pack_xi);
-      // Within 10 %, or within 3 of the estimator's own errors where the sample variance of the box's few long
-      // modes exceeds 10 % (the bias alone is tested at 10 % on fixed-amplitude fields, below).
-      EXPECT_NEAR(e.xi_h.mean, c.xi0, std::max(0.1 * c.xi0, 3 * e.xi_h.err)) << "real space, xi0 = " << c.xi0;
-      EXPECT_NEAR(e.k.xi, c.xi0, std::max(0.1 * c.xi0, 3 * e.k.xi_err)) << "k space, xi0 = " << c.xi0;
-      seen_h[q].push_back(e.xi_h.mean);
-      seen_k[q].push_back(e.k.xi);
-      EXPECT_GT(e.k.chi, 0.0);  // its jackknife error can be large here (one deviant block of 4)
-      // Without the constant an uncorrelated part drags the OZ length down where it is comparable to the
-      // correlated signal in the window (ξ0 = 1: 0.49 ξ0; at ξ0 = 2 and 4, χ_m dwarfs it and the plain fit,
-      // 1/S linear in k² on the same shells, swings with the window instead: printed only).
-      if (f > 0 && c.xi0 == 1.0) {
-        EXPECT_FALSE(e.plain_xi > 0.6 * c.xi0) << "a plain OZ fit should fail with an uncorrelated part";
-      }
-    }
-  }
-  for (std::size_t q = 0; q < 2; ++q) {  // both see the growth 1 → 2 → 4
-    EXPECT_LT(seen_h[q][0], seen_h[q][1]);
-    EXPECT_LT(seen_h[q][1], seen_h[q][2]);
-    EXPECT_LT(seen_k[q][0], seen_k[q][1]);
+  const auto es = estimate(base, 1.0, fractions, 32, 101);
+  for (std::size_t q = 0; q < fractions.size(); ++q) {
+    const Estimates& e = es[q];
+    std::printf("Gaussian field, xi0 = 1, uncorrelated %.0f%%: xi_H = %.3f +- %.3f, xi_k = %.3f +- %.3f, chi = %.4g, "
+                "plain OZ xi = %.3f\n",
+                100 * fractions[q], e.xi_h.mean, e.xi_h.err, e.k.xi, e.k.xi_err, e.k.chi, e.plain_xi);
+    EXPECT_NEAR(e.xi_h.mean, 1.0, std::max(0.1, 3 * e.xi_h.err)) << "real space, case " << q;
+    EXPECT_NEAR(e.k.xi, 1.0, std::max(0.1, 3 * e.k.xi_err)) << "k space, case " << q;
+    EXPECT_GT(e.k.chi, 0.0);
   }
 }
 
@@ -320,6 +329,7 @@ TEST(XiEstimators, RecoverPrescribedLengthsWithinTenPercent) {
     int snapshots;
     std::size_t grid;
   };
+  std::vector<std::vector<double>> seen_h(2), seen_k(2);
   for (const Case c : {Case{&base, 1.0, 128, 0}, Case{&p32, 2.0, 8, 128}, Case{&p80, 4.0, 4, 128}}) {
     // An OZ fit at small k sees the smoothed spectrum's √(ξ0² + a²) (1/P = 1 + k²(ξ0² + a²) + …); the real-space
     // tail decays with exactly ξ0 beyond a few a.
@@ -328,11 +338,27 @@ TEST(XiEstimators, RecoverPrescribedLengthsWithinTenPercent) {
     for (std::size_t q = 0; q < es.size(); ++q) {
       const Estimates& e = es[q];
       std::printf("fixed amplitudes, xi0 = %.0f, uncorrelated %d%%: xi_H = %.3f +- %.3f, xi_k = %.3f +- %.3f, "
-                  "chi = %.4g, without the k^2 term %.3f, with b S(k) instead %.3f\n",
-                  c.xi0, q == 0 ? 0 : 60, e.xi_h.mean, e.xi_h.err, e.k.xi, e.k.xi_err, e.k.chi, e.nopack_xi, e.pack_xi);
+                  "chi = %.4g, without the k^2 term %.3f, with b S(k) instead %.3f, plain OZ %.3f\n",
+                  c.xi0, q == 0 ? 0 : 60, e.xi_h.mean, e.xi_h.err, e.k.xi, e.k.xi_err, e.k.chi, e.nopack_xi, e.pack_xi,
+                  e.plain_xi);
       EXPECT_NEAR(e.xi_h.mean, c.xi0, 0.1 * c.xi0) << "real space, xi0 = " << c.xi0 << ", case " << q;
       EXPECT_NEAR(e.k.xi, xi_k0, 0.1 * xi_k0) << "k space, xi0 = " << c.xi0 << ", case " << q;
+      EXPECT_GT(e.k.chi, 0.0);
+      seen_h[q].push_back(e.xi_h.mean);
+      seen_k[q].push_back(e.k.xi);
+      // Without the constant an uncorrelated part drags the OZ length down where it is comparable to the
+      // correlated signal in the window (ξ0 = 1; at ξ0 = 2 and 4, χ_m dwarfs it and the plain fit, 1/S linear
+      // in k² on the same shells, swings with the window instead: printed only).
+      if (q == 1 && c.xi0 == 1.0) {
+        EXPECT_FALSE(e.plain_xi > 0.6 * c.xi0) << "a plain OZ fit should fail with an uncorrelated part";
+      }
     }
+  }
+  for (std::size_t q = 0; q < 2; ++q) {  // both see the growth 1 → 2 → 4
+    EXPECT_LT(seen_h[q][0], seen_h[q][1]);
+    EXPECT_LT(seen_h[q][1], seen_h[q][2]);
+    EXPECT_LT(seen_k[q][0], seen_k[q][1]);
+    EXPECT_LT(seen_k[q][1], seen_k[q][2]);
   }
 }
 

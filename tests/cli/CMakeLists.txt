@@ -15,6 +15,7 @@ set(CLI_ENV PYTHONDONTWRITEBYTECODE=1 OMP_WAIT_POLICY=PASSIVE)
 
 function(jamflow_cli_test name timeout)
   add_test(NAME cli.${name} COMMAND ${JAMFLOW_PYTHON} ${ARGN})
+  jamflow_scaled_timeout(timeout ${timeout})
   set_tests_properties(cli.${name} PROPERTIES LABELS "cli;reliability" TIMEOUT ${timeout} SKIP_RETURN_CODE 77
                        ENVIRONMENT "${CLI_ENV}")
 endfunction()

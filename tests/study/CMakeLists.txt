@@ -20,5 +20,7 @@ target_compile_definitions(jamflow_study_tests PRIVATE
   JAMFLOW_BIN_PATH="$<TARGET_FILE:jamflow>"
   JAMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(jamflow_study_tests jamflow)
+jamflow_scaled_timeout(STUDY_TIMEOUT 120)
 gtest_discover_tests(jamflow_study_tests TEST_PREFIX "study." DISCOVERY_TIMEOUT 60
-                     PROPERTIES LABELS study TIMEOUT 120)
+                     PROPERTIES LABELS study TIMEOUT ${STUDY_TIMEOUT}
+                     ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)

@@ -20,8 +20,10 @@ add_executable(jamflow_unit_tests
 )
 target_link_libraries(jamflow_unit_tests PRIVATE jamflow_core GTest::gtest_main jamflow_warnings)
 target_compile_definitions(jamflow_unit_tests PRIVATE JAMFLOW_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
+jamflow_scaled_timeout(UNIT_TIMEOUT 60)
+jamflow_scaled_timeout(PHYSICS_TIMEOUT 120)
 gtest_discover_tests(jamflow_unit_tests TEST_PREFIX "unit." DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES
-                     PROPERTIES LABELS unit TIMEOUT 60 ENVIRONMENT OMP_NUM_THREADS=1)
+                     PROPERTIES LABELS unit TIMEOUT ${UNIT_TIMEOUT} ENVIRONMENT OMP_NUM_THREADS=1)
 
 add_executable(jamflow_physics_tests
   test_collision.cpp
@@ -30,4 +32,4 @@ add_executable(jamflow_physics_tests
 )
 target_link_libraries(jamflow_physics_tests PRIVATE jamflow_core GTest::gtest_main jamflow_warnings)
 gtest_discover_tests(jamflow_physics_tests TEST_PREFIX "unit_physics." DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES
-                     PROPERTIES LABELS physics TIMEOUT 120 ENVIRONMENT OMP_NUM_THREADS=1)
+                     PROPERTIES LABELS physics TIMEOUT ${PHYSICS_TIMEOUT} ENVIRONMENT OMP_NUM_THREADS=1)
