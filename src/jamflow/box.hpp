@@ -43,6 +43,11 @@ class LeesEdwardsBox {
   }
 
   double streamingVelocityX(double y) const { return rate_ * (y - 0.5 * L_); }
+  // Fluctuation velocity v_x = ṙ_x − u_s(y) from a stored x velocity: boundary driving stores ṙ_x, SLLOD stores
+  // the peculiar velocity itself (stored_is_peculiar).
+  double fluctuationVelocityX(double stored_vx, double y, bool stored_is_peculiar) const {
+    return stored_is_peculiar ? stored_vx : stored_vx - streamingVelocityX(y);
+  }
 
   // Minimum image of a separation. Returns the crossing direction (+1: j imaged from above, i.e. dy was
   // > L/2; −1: from below; 0: none) so that relative velocities can be corrected with velocityJump().

@@ -345,8 +345,10 @@ System::Reader System::reader() const {
   r.p_ = &p_;
   r.packed_ = packed_.data();
   r.kick_ = 0.5 * dt_ / p_.mass;
+  r.box_ = &box_;
   r.kick_pending_ = kick_pending_;
   r.positions_in_packed_ = positions_in_packed_;
+  r.peculiar_ = sllod_;
   return r;
 }
 

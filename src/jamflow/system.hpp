@@ -62,6 +62,8 @@ class System {
     double vy(std::size_t i) const { return kick_pending_ ? settledVelocity(p_->vy[i], p_->fy[i]) : p_->vy[i]; }
     double vz(std::size_t i) const { return kick_pending_ ? settledVelocity(p_->vz[i], p_->fz[i]) : p_->vz[i]; }
     double y(std::size_t i) const { return positions_in_packed_ ? packed_[i].y : p_->y[i]; }
+    // Fluctuation velocity v_x − u_s(y), whichever velocity the driving stores.
+    double fluctuationVx(std::size_t i) const { return box_->fluctuationVelocityX(vx(i), y(i), peculiar_); }
     // Prefetches what vx, vy, vz and y of particle i will read.
     void prefetchVelocity(std::size_t i) const {
       for (const auto* a : {&p_->vx, &p_->vy, &p_->vz}) __builtin_prefetch(a->data() + i);
@@ -81,8 +83,9 @@ class System {
     double settledVelocity(double v, double f) const { return v + kick_ * f; }  // settle()'s expression
     const Particles* p_ = nullptr;
     const KernelParticle* packed_ = nullptr;
+    const LeesEdwardsBox* box_ = nullptr;
     double kick_ = 0.0;
-    bool kick_pending_ = false, positions_in_packed_ = false;
+    bool kick_pending_ = false, positions_in_packed_ = false, peculiar_ = false;
   };
   Reader reader() const;
 
@@ -116,7 +119,7 @@ class System {
   // Fluctuation velocity of particle i.
   double fluctuationVx(std::size_t i) const {
     requireSettled();
-    return sllod_ ? p_.vx[i] : p_.vx[i] - box_.streamingVelocityX(p_.y[i]);
+    return box_.fluctuationVelocityX(p_.vx[i], p_.y[i], sllod_);
   }
   bool peculiarVelocities() const { return sllod_; }
 

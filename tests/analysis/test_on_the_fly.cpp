@@ -225,3 +225,61 @@ TEST(OnTheFly, EnvironmentSwitchTurnsItOff) {
   EXPECT_TRUE(a.saveState().empty());
   EXPECT_EQ(a.summaryJson(), "");
 }
+
+TEST(OnTheFly, BoundaryDrivingAndSllodAgreeOnTheSameState) {
+  // For planar shear with Lees–Edwards images, SLLOD is Newton's equations written for the peculiar velocity:
+  // from one state the two drivings follow the same trajectory (up to round-off), so C_V(t), the MSD and T must
+  // agree. SLLOD stores the peculiar velocity, boundary driving ṙ_x: a correlator that subtracts the streaming
+  // velocity from SLLOD's stored vx again sees γ̇(y − L/2) as a frozen velocity (C_Vx ≈ 1 at every lag).
+  Config cfg = smallConfig();
+  cfg.n = 1000;
+  cfg.rate = 1e-2;
+  cfg.correlation_dt = cfg.dt;
+  cfg.validate();
+  System boundary = makeSystem(cfg);
+  for (int s = 0; s < 2000; ++s) boundary.step(false);  // strain 0.4: a sheared state with its own fluctuations
+  boundary.settle();
+  Config sllod_cfg = cfg;
+  sllod_cfg.driving = "sllod";
+  sllod_cfg.validate();
+  System sllod = boundary;
+  sllod.applyConfig(sllod_cfg);
+  ASSERT_TRUE(sllod.peculiarVelocities());
+  ASSERT_FALSE(boundary.peculiarVelocities());
+  OnTheFlyAnalysis a(cfg, boundary), b(sllod_cfg, sllod);
+  double t_boundary = 0, t_sllod = 0;
+  constexpr int kSteps = 500;  // t = 10: several collision times, well before round-off differences grow
+  for (int s = 0; s < kSteps; ++s) {
+    boundary.step(false);
+    sllod.step(false);
+    a.sample(boundary, true);
+    b.sample(sllod, true);
+    boundary.settle();
+    for (std::size_t i = 0; i < boundary.particles().size(); ++i) {
+      const Particles &p = boundary.particles(), &q = sllod.particles();
+      t_boundary += boundary.fluctuationVx(i) * boundary.fluctuationVx(i) + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
+      t_sllod += sllod.fluctuationVx(i) * sllod.fluctuationVx(i) + q.vy[i] * q.vy[i] + q.vz[i] * q.vz[i];
+    }
+  }
+  EXPECT_NEAR(t_sllod / t_boundary, 1.0, 1e-6) << "T differs between the drivings";
+  const fs::path da = tempDir("drive_boundary"), db = tempDir("drive_sllod");
+  a.writeResults(da.string());
+  b.writeResults(db.string());
+  for (const char* file : {"vacf.csv", "msd.csv"}) {
+    const auto ra = readCsv(da / file), rb = readCsv(db / file);
+    ASSERT_EQ(ra.size(), rb.size()) << file;
+    ASSERT_GT(ra.size(), 10u) << file;
+    int compared = 0;
+    for (std::size_t r = 0; r < ra.size(); ++r) {
+      if (ra[r][0] > 0.5 * kSteps * cfg.dt) break;
+      for (std::size_t c = 1; c < ra[r].size(); ++c) {
+        const double scale = std::string(file) == "vacf.csv" ? 1.0 : std::fabs(ra[r][c]);
+        EXPECT_NEAR(rb[r][c], ra[r][c], 1e-3 * scale) << file << " t = " << ra[r][0] << " column " << c;
+      }
+      ++compared;
+    }
+    EXPECT_GT(compared, 10) << file;
+  }
+  fs::remove_all(da);
+  fs::remove_all(db);
+}

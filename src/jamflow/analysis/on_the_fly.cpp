@@ -140,7 +140,6 @@ struct OnTheFlyAnalysis::Impl {
   template <bool Velocities, bool CheckIds>
   bool gather(const System& sys) {
     const System::Reader p = sys.reader();
-    const LeesEdwardsBox& box = sys.box();
     const std::size_t k = gather_slot.size();
     if (k != K) return false;
     const std::int64_t* id = p.id();
@@ -164,7 +163,7 @@ struct OnTheFlyAnalysis::Impl {
       const std::uint32_t s = slot[q], t = tracer[q];
       if (CheckIds && id[s] != want[t]) return false;
       if constexpr (Velocities) {
-        v[t] = static_cast<float>(p.vx(s) - box.streamingVelocityX(p.y(s)));
+        v[t] = static_cast<float>(p.fluctuationVx(s));
         v[K + t] = static_cast<float>(p.vy(s));
         v[2 * K + t] = static_cast<float>(p.vz(s));
       } else {
