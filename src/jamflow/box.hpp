@@ -49,6 +49,29 @@ class LeesEdwardsBox {
     return stored_is_peculiar ? stored_vx : stored_vx - streamingVelocityX(y);
   }
 
+  // x shift of a partner's image one box up in y (crossing = +1: at x − Δ) or down (−1: at x + Δ); 0: none.
+  double imageShiftX(int crossing) const { return crossing > 0 ? -offset_ : crossing < 0 ? offset_ : 0.0; }
+
+  // Sheared (lattice) coordinates s = x − t y, for cell lists, grids and the reciprocal lattice: in (s, y, z)
+  // the Lees–Edwards images form the plain cubic lattice of period L, and a separation (ds, dy, dz) there is
+  // (ds + t dy, dy, dz) in real space; the wave vectors of the box are k = (2π/L)(n1, n2 − n1 t, n3).
+  //   tilt t = Δ/L in [0, 1); folded into (−½, ½] for cells (the lattice {(L,0,0), (tL,L,0), (0,0,L)} is the
+  //   same for t and t − 1, and the smaller |t| keeps sheared cells compact).
+  double tilt() const { return offset_ / L_; }
+  double foldedTilt() const {
+    const double t = tilt();
+    return t > 0.5 ? t - 1.0 : t;
+  }
+  // s with the folded tilt, wrapped into [0, L).
+  double shearedX(double x, double y) const { return wrapPeriodic(x - foldedTilt() * y); }
+  // A coordinate wrapped into [0, L) (rounding at the upper edge lands on 0).
+  double wrapPeriodic(double u) const {
+    u -= L_ * std::floor(u / L_);
+    if (u >= L_) u -= L_;
+    if (u < 0.0) u = 0.0;
+    return u;
+  }
+
   // Minimum image of a separation. Returns the crossing direction (+1: j imaged from above, i.e. dy was
   // > L/2; −1: from below; 0: none) so that relative velocities can be corrected with velocityJump().
   int minImage(double& dx, double& dy, double& dz) const {

@@ -202,10 +202,7 @@ void NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool 
             const int cy_raw = cy0 + dyc;
             const int cy = wrapIndex(cy_raw, nc);
             // A partner one box up in y is imaged at x + Δ, so we look for x_j ≈ x_i − Δ there (and + Δ below).
-            double shift = 0.0;
-            if (cy_raw >= nc) shift = -box.offset();
-            if (cy_raw < 0) shift = box.offset();
-            const double xc = p.x[i] + shift;
+            const double xc = p.x[i] + box.imageShiftX(cy_raw >= nc ? 1 : cy_raw < 0 ? -1 : 0);
             const int xlo = static_cast<int>(std::floor((xc - r_list) * inv_w));
             const int xhi = static_cast<int>(std::floor((xc + r_list) * inv_w));
             const int first = wrapIndex(xlo, nc);

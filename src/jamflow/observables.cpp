@@ -9,37 +9,45 @@
 namespace jamflow {
 
 std::array<double, ThermoSample::kFields> ThermoSample::asArray() const {
-  return {step,  time,  strain, S,     P,     T,           z,           S_kin,           S_el,      S_dash,
-          P_kin, P_el,  P_dash, elastic_energy, shear_power, dissipation, profile_deviation, measuring, q6, layering};
+  std::array<double, kFields> a{};
+  for (int f = 0; f < kFields; ++f) a[static_cast<std::size_t>(f)] = this->*kThermoFields[static_cast<std::size_t>(f)].member;
+  return a;
 }
 
 ThermoSample ThermoSample::fromArray(const double* a) {
-  return {a[0],  a[1],  a[2],  a[3],  a[4],  a[5],  a[6],  a[7],  a[8],  a[9],
-          a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19]};
+  ThermoSample t{};
+  for (int f = 0; f < kFields; ++f) t.*kThermoFields[static_cast<std::size_t>(f)].member = a[f];
+  return t;
 }
 
 std::string ThermoSample::csvHeader(bool with_order) {
-  return std::string("step,time,strain,S,P,T,z,S_kin,S_el,S_dash,P_kin,P_el,P_dash,E_el,power_shear,power_diss,"
-                     "profile_dev,measuring") +
-         (with_order ? ",q6,layering\n" : "\n");
+  std::string h;
+  for (const ThermoField& f : kThermoFields) {
+    if (f.order_monitor && !with_order) continue;
+    if (!h.empty()) h += ',';
+    h += f.csv;
+  }
+  return h + '\n';
 }
 
 std::string ThermoSample::csvRow(bool with_order) const {
-  auto order = [](double v) { return std::isfinite(v) ? fmt::format("{:.6f}", v) : std::string("nan"); };
-  return fmt::format("{:.0f},{:.10g},{:.10g},{:.12e},{:.12e},{:.12e},{:.8f},{:.12e},{:.12e},{:.12e},{:.12e},{:.12e},"
-                     "{:.12e},{:.12e},{:.12e},{:.12e},{:.6e},{:.0f}{}\n",
-                     step, time, strain, S, P, T, z, S_kin, S_el, S_dash, P_kin, P_el, P_dash, elastic_energy,
-                     shear_power, dissipation, profile_deviation, measuring,
-                     with_order ? fmt::format(",{},{}", order(q6), order(layering)) : std::string());
+  std::string row;
+  for (const ThermoField& f : kThermoFields) {
+    if (f.order_monitor && !with_order) continue;
+    if (!row.empty()) row += ',';
+    const double v = this->*f.member;
+    row += f.order_monitor && !std::isfinite(v) ? std::string("nan") : fmt::format(fmt::runtime(f.format), v);
+  }
+  return row + '\n';
 }
 
-double profileDeviation(const std::array<double, kLayers>& layer_vx, double rate, double L) {
-  if (rate <= 0.0) return 0.0;
+double profileDeviation(const std::array<double, kLayers>& layer_vx, double velocity_jump) {
+  if (velocity_jump <= 0.0) return 0.0;
   double mean = 0.0;
   for (double v : layer_vx) mean += v / kLayers;
   double dev = 0.0;
   for (double v : layer_vx) dev = std::max(dev, std::abs(v - mean));
-  return dev / (rate * L);
+  return dev / velocity_jump;
 }
 
 ThermoSample measureThermo(const System& sys, const ContactMeasures& c, double run_strain, bool measuring,
@@ -95,7 +103,7 @@ ThermoSample measureThermo(const System& sys, const ContactMeasures& c, double r
   s.elastic_energy = c.elastic_energy;
   s.shear_power = s.S * box.shearRate() * V;
   s.dissipation = c.dissipation;
-  s.profile_deviation = profileDeviation(layer_vx, box.shearRate(), L);
+  s.profile_deviation = profileDeviation(layer_vx, box.velocityJump());
   s.measuring = measuring ? 1.0 : 0.0;
   return s;
 }

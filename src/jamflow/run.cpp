@@ -345,11 +345,18 @@ int runCommand(const RunOptions& opts) {
     const auto arr = ts.asArray();
     for (int f = 0; f < ThermoSample::kFields; ++f) series[f].push_back(arr[f]);
   }
-  auto stat = [&](int field) { return blockAverage(series[field]); };
-  const MeanError S = stat(3), P = stat(4), T = stat(5), z = stat(6), power = stat(14), diss = stat(15);
+  auto stat = [&](double ThermoSample::*member) {
+    return blockAverage(series[static_cast<std::size_t>(thermoFieldIndex(member))]);
+  };
+  const MeanError S = stat(&ThermoSample::S), P = stat(&ThermoSample::P), T = stat(&ThermoSample::T),
+                  z = stat(&ThermoSample::z), power = stat(&ThermoSample::shear_power),
+                  diss = stat(&ThermoSample::dissipation);
+  std::string thermo_json;  // the block averages of kThermoFields' summary members, in table order
+  for (const ThermoField& f : kThermoFields)
+    if (f.summary) thermo_json += fmt::format("  \"{}\": {},\n", f.summary, jsonStat(stat(f.member)));
   std::array<double, kLayers> mean_layers{};
   for (int l = 0; l < kLayers; ++l) mean_layers[l] = state.layer_samples > 0 ? state.layer_sum[l] / state.layer_samples : 0;
-  const double deviation = profileDeviation(mean_layers, cfg.rate, sys.box().length());
+  const double deviation = profileDeviation(mean_layers, sys.box().velocityJump());
   const double balance = diss.mean != 0 ? power.mean / diss.mean : NAN;
   const double total_wall = wall();
   const double ns_per = measured_steps > 0 ? measured_wall / static_cast<double>(measured_steps) / static_cast<double>(cfg.n) * 1e9 : NAN;
@@ -358,15 +365,11 @@ int runCommand(const RunOptions& opts) {
   std::string extra = analysis.summaryJson();
   if (!extra.empty()) extra = "  " + extra + ",\n";
   const std::string json = fmt::format(
-      "{{\n{}  \"S\": {},\n  \"P\": {},\n  \"T\": {},\n  \"z\": {},\n  \"S_kin\": {},\n  \"S_el\": {},\n  \"S_dash\": {},\n"
-      "  \"P_kin\": {},\n  \"P_el\": {},\n  \"P_dash\": {},\n  \"elastic_energy\": {},\n"
-      "  \"power_shear\": {},\n  \"power_diss\": {},\n  \"energy_balance\": {},\n  \"max_profile_deviation\": {},\n"
+      "{{\n{}{}  \"energy_balance\": {},\n  \"max_profile_deviation\": {},\n"
       "  \"layer_vx\": [{}],\n  \"samples\": {},\n  \"steps\": {},\n  \"measured_strain\": {},\n  \"n\": {},\n"
       "  \"L\": {},\n  \"rate\": {},\n  \"neighbor_builds\": {},\n  \"wall_seconds\": {},\n  \"ns_per_particle_step\": {},\n"
       "  \"threads\": {}\n}}\n",
-      extra, jsonStat(S), jsonStat(P), jsonStat(T), jsonStat(z), jsonStat(stat(7)), jsonStat(stat(8)), jsonStat(stat(9)),
-      jsonStat(stat(10)), jsonStat(stat(11)), jsonStat(stat(12)), jsonStat(stat(13)), jsonStat(power), jsonStat(diss),
-      jsonNumber(balance), jsonNumber(deviation), layer_list, series[3].size(), total_steps,
+      extra, thermo_json, jsonNumber(balance), jsonNumber(deviation), layer_list, series.front().size(), total_steps,
       jsonNumber(cfg.strain), cfg.n, jsonNumber(sys.box().length()), jsonNumber(cfg.rate), sys.neighborList().builds(),
       jsonNumber(total_wall), jsonNumber(ns_per), threads_most);
   writeCheckpoint(dir, sys, state, thermo, analysis, total_wall);

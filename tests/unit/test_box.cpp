@@ -91,6 +91,61 @@ TEST(LeesEdwardsBox, MinimumImageMatchesBruteForceImageSearch) {
   EXPECT_GT(checked_crossing, 1000);
 }
 
+// The sheared frame: in (s, y, z), s = shearedX(x, y), every image of j is (s_j + a L, y_j + b L, z_j + c L)
+// for whole a, b, c, and (ds + t dy, dy, dz) with the folded tilt t is the real separation; so the smallest
+// such separation over the plain cubic lattice is the minimum image. The stencil shift imageShiftX is the x of
+// the image one box up / down.
+TEST(LeesEdwardsBox, ShearedFrameIsThePlainLatticeOfTheImages) {
+  const double L = 7.3;
+  std::mt19937_64 rng(5);
+  int checked = 0;
+  for (double strain : {0.0, 0.13, 0.5, 0.5 + 1e-12, 0.77, 1.0 - 1e-13, 2.31}) {
+    LeesEdwardsBox box(L, 0.1);
+    box.setStrain(strain);
+    const double t = box.foldedTilt();
+    EXPECT_GT(t, -0.5);
+    EXPECT_LE(t, 0.5);
+    EXPECT_NEAR(std::remainder(box.tilt() - t, 1.0), 0.0, 1e-15) << "the same lattice";
+    EXPECT_EQ(box.imageShiftX(1), -box.offset());
+    EXPECT_EQ(box.imageShiftX(-1), box.offset());
+    EXPECT_EQ(box.imageShiftX(0), 0.0);
+    for (int k = 0; k < 2000; ++k) {
+      const double xi = uniform01(rng) * L, yi = uniform01(rng) * L, zi = uniform01(rng) * L;
+      const double xj = uniform01(rng) * L, yj = uniform01(rng) * L, zj = uniform01(rng) * L;
+      const double si = box.shearedX(xi, yi), sj = box.shearedX(xj, yj);
+      ASSERT_GE(si, 0.0);
+      ASSERT_LT(si, L);
+      double best = std::numeric_limits<double>::max(), bx = 0, by = 0, bz = 0;
+      for (int b = -1; b <= 1; ++b)
+        for (int a = -2; a <= 2; ++a)
+          for (int c = -1; c <= 1; ++c) {
+            const double dy = yi - (yj + b * L), dz = zi - (zj + c * L);
+            const double dx = si - (sj + a * L) + t * dy;
+            const double r2 = dx * dx + dy * dy + dz * dz;
+            if (r2 < best) {
+              best = r2;
+              bx = dx;
+              by = dy;
+              bz = dz;
+            }
+          }
+      double dx = xi - xj, dy = yi - yj, dz = zi - zj;
+      box.minImage(dx, dy, dz);
+      if (std::sqrt(best) >= 0.5 * L - 1e-9) continue;
+      ++checked;
+      ASSERT_NEAR(bx, dx, 1e-12) << "strain " << strain;
+      ASSERT_NEAR(by, dy, 1e-12);
+      ASSERT_NEAR(bz, dz, 1e-12);
+    }
+  }
+  EXPECT_GT(checked, 3000);
+  LeesEdwardsBox box(L, 0.1);
+  EXPECT_EQ(box.wrapPeriodic(-1e-17), 0.0);  // −1e-17 + L rounds to L: lands on 0, not L
+  EXPECT_EQ(box.wrapPeriodic(L), 0.0);
+  EXPECT_NEAR(box.wrapPeriodic(-0.5), L - 0.5, 1e-15);
+  EXPECT_NEAR(box.wrapPeriodic(2 * L + 0.25), 0.25, 1e-14);
+}
+
 // The partial minimum image the force kernel uses (only the parts imageParts says a particle near the faces
 // needs) gives the same bits as the full one for every partner closer than the reach, and the right
 // separation; each part is needed: dropping one breaks some pairs.

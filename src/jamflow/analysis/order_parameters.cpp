@@ -89,9 +89,9 @@ struct Workspace {
   std::vector<int> b, c;
 };
 
-// Cell list in sheared coordinates (s, y, z), s = x − t y wrapped into [0, L), t = offset/L folded into (−½, ½]
-// (the lattice {(L,0,0), (tL,L,0), (0,0,L)} is the same for t and t − 1). In these coordinates the periodic
-// images of a particle form a plain cubic lattice: an image of j sits at real separation (ds + t dy, dy, dz).
+// Cell list in the box's sheared coordinates (s, y, z) (LeesEdwardsBox::shearedX, folded tilt t), in which the
+// periodic images of a particle form a plain cubic lattice: an image of j sits at real separation
+// (ds + t dy, dy, dz).
 // Cells of side cs ≥ rc (nc ≥ 3 per axis), sorted with s fastest, so a row of cells along s is one contiguous
 // range. A partner within rc lies in one of the 3×3 rows dy, dz ∈ {−1, 0, 1} (distinct modulo nc); only the
 // forward half of them is searched, plus the own row with j > i in cell order, so each pair is met exactly
@@ -107,9 +107,7 @@ struct Workspace {
 bool cellBonds(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& z,
                const LeesEdwardsBox& box, double rc, BondSums& out) {
   const std::size_t n = x.size();
-  const double L = box.length();
-  double t = box.offset() / L;
-  if (t > 0.5) t -= 1.0;
+  const double L = box.length(), t = box.foldedTilt();
   const double reach = rc + 1e-9 * (1.0 + L), reach2 = reach * reach;
   // Not many more cells than particles (a tiny cutoff must not allocate L³/rc³ cells).
   const double most = std::max(5.0, std::floor(std::cbrt(2.0 * static_cast<double>(n))));
@@ -134,9 +132,7 @@ bool cellBonds(const std::vector<double>& x, const std::vector<double>& y, const
   cell.resize(n);
   start.assign(ncell + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    double u = x[i] - t * y[i];
-    u -= L * std::floor(u / L);
-    us[i] = std::clamp(u, 0.0, std::nextafter(L, 0.0));
+    us[i] = box.shearedX(x[i], y[i]);
     cell[i] = static_cast<std::uint32_t>(cidx(cellOf(us[i]), cellOf(y[i]), cellOf(z[i])));
     ++start[cell[i] + 1];
   }

@@ -16,21 +16,6 @@ namespace jamflow::analysis {
 
 namespace {
 
-// Tilt of the Lees–Edwards lattice folded into (−½, ½]: the lattice {(L,0,0), (tL,L,0), (0,0,L)} is the same
-// for t and t − 1, and the smaller |t| keeps sheared cells compact.
-double foldedTilt(const LeesEdwardsBox& box) {
-  double t = box.offset() / box.length();
-  if (t > 0.5) t -= 1.0;
-  return t;
-}
-
-double wrapUnit(double u, double L) {
-  u -= L * std::floor(u / L);
-  if (u >= L) u -= L;
-  if (u < 0.0) u = 0.0;
-  return u;
-}
-
 // Work is split into fixed chunks (independent of the thread count) whose partial sums are added in order.
 constexpr std::size_t kChunks = 128;
 std::size_t chunkBegin(std::size_t c, std::size_t chunks, std::size_t n) { return c * n / chunks; }
@@ -94,7 +79,7 @@ void allPairs(const std::vector<double>& x, const std::vector<double>& y, const 
 bool cellPairs(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& z,
                const std::vector<double>& w, const LeesEdwardsBox& box, std::size_t bins, PairHistogram& h) {
   const std::size_t n = x.size();
-  const double L = box.length(), tilt = foldedTilt(box);
+  const double L = box.length(), tilt = box.foldedTilt();
   const double rc = static_cast<double>(bins) * h.bin, rc2 = rc * rc, inv_bin = 1.0 / h.bin;
   const int nc = std::max(1, static_cast<int>(std::floor(L / std::max(0.25 * rc, 0.5))));
   const double cs = L / nc, inv_cs = 1.0 / cs;
@@ -110,9 +95,9 @@ bool cellPairs(const std::vector<double>& x, const std::vector<double>& y, const
   std::vector<std::size_t> start(ncell + 1, 0);
   std::vector<double> us(n), uy(n), uz(n);
   for (std::size_t i = 0; i < n; ++i) {
-    us[i] = wrapUnit(x[i] - tilt * y[i], L);
-    uy[i] = wrapUnit(y[i], L);
-    uz[i] = wrapUnit(z[i], L);
+    us[i] = box.shearedX(x[i], y[i]);
+    uy[i] = box.wrapPeriodic(y[i]);
+    uz[i] = box.wrapPeriodic(z[i]);
     cell[i] = static_cast<std::uint32_t>(cidx(cellOf(us[i]), cellOf(uy[i]), cellOf(uz[i])));
     ++start[cell[i] + 1];
   }
@@ -213,7 +198,7 @@ void gridPairs(const std::vector<double>& x, const std::vector<double>& y, const
                const std::vector<double>& w, const LeesEdwardsBox& box, std::size_t first, double spacing,
                PairHistogram& h) {
   const std::size_t n = x.size(), nb = h.bins();
-  const double L = box.length(), tilt = foldedTilt(box);
+  const double L = box.length(), tilt = box.foldedTilt();
   std::size_t g = 16;
   while (L / static_cast<double>(g) > spacing && g < 1024) g *= 2;
   h.grid_size = g;
@@ -231,7 +216,7 @@ void gridPairs(const std::vector<double>& x, const std::vector<double>& y, const
   std::fill(f.begin(), f.end(), std::complex<double>(0.0, 0.0));
   auto wrapIdx = [g](std::size_t i) { return i >= g ? i - g : i; };
   for (std::size_t i = 0; i < n; ++i) {
-    const double u[3] = {wrapUnit(x[i] - tilt * y[i], L) * inv_h, wrapUnit(y[i], L) * inv_h, wrapUnit(z[i], L) * inv_h};
+    const double u[3] = {box.shearedX(x[i], y[i]) * inv_h, box.wrapPeriodic(y[i]) * inv_h, box.wrapPeriodic(z[i]) * inv_h};
     std::size_t i0[3], i1[3];
     double f1[3];
     for (int d = 0; d < 3; ++d) {

@@ -5,9 +5,10 @@
 // pairHistogram() returns the two sums binned in r (bin b = [b·Δr, (b+1)·Δr), up to r ≤ L/2) over distinct
 // pairs i < j, and the i = j terms separately (they all sit at r = 0: H(0) = ⟨δm²⟩).
 // Method (N = 80000 to L/2 in well under 2 s on 2 cores; an all-pairs loop would be 3.2e9 pairs):
-//   r < r_exact  exact: cell list in sheared coordinates s = x − t y (t = offset/L folded into (−½, ½]), in
-//                which the Lees–Edwards lattice is a plain cubic lattice; every candidate pair's separation
-//                comes from LeesEdwardsBox::minImage. Identical to the all-pairs sum up to rounding.
+//   r < r_exact  exact: cell list in the box's sheared coordinates s = x − t y (LeesEdwardsBox::shearedX,
+//                folded tilt t), in which the Lees–Edwards lattice is a plain cubic lattice; a candidate's real
+//                separation is (ds + t dy, dy, dz) with the cell row's image shift in (ds, dy, dz). Identical
+//                to the all-pairs sum (LeesEdwardsBox::minImage on every pair) up to rounding (tested).
 //   r ≥ r_exact  FFT: both fields (weights δm_i and ones) are assigned cloud-in-cell to a periodic grid in
 //                sheared coordinates (spacing h ≤ grid_spacing), autocorrelated by one complex FFT pair, and
 //                each grid displacement is binned by its Lees–Edwards minimum-image length. Each pair is

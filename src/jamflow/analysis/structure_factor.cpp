@@ -20,7 +20,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }  // namespace
 
 std::vector<WaveVector> shellVectors(const LeesEdwardsBox& box, const StructureFactorOptions& opt) {
-  const double L = box.length(), dk = 2 * kPi / L, t = box.offset() / L;
+  const double L = box.length(), dk = 2 * kPi / L, t = box.tilt();
   const auto shells = static_cast<std::size_t>(std::floor(opt.k_max / dk + 0.5));
   const int nmax = static_cast<int>(std::ceil(opt.k_max / dk)) + 1;
   std::vector<std::vector<WaveVector>> by_shell(shells);
@@ -47,7 +47,7 @@ ShellSums fieldStructureFactor(const std::vector<double>& x, const std::vector<d
                                const LeesEdwardsBox& box, const StructureFactorOptions& opt) {
   const std::size_t n = x.size();
   if (y.size() != n || z.size() != n || w.size() != n) throw std::invalid_argument("fieldStructureFactor: sizes");
-  const double L = box.length(), t = box.offset() / L;
+  const double L = box.length(), t = box.tilt();
   const std::vector<WaveVector> kv = shellVectors(box, opt);
   int m1 = 0, m2 = 0, m3 = 0;
   for (const auto& v : kv) {
