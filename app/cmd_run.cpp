@@ -11,14 +11,9 @@ namespace jamflow::cli {
 
 void registerRun(CLI::App& app, Action& action) {
   auto run = std::make_shared<RunOptions>();
-  std::string keys_help = "Config keys (TOML [section] key = value; unknown keys are errors):\n";
-  for (const auto& k : configKeys()) keys_help += "  " + k + "\n";
-  const Config d;
-  keys_help += fmt::format(
-      "Defaults: n={} phi={} seed={} dispersity={} k={} zeta={} clip_attractive={} rate={} driving={} dt={} "
-      "warmup_strain={} strain={} skin={} thermo_every={} checkpoint_every={} snapshot_every={} (strain units)\n",
-      d.n, d.phi, d.seed, d.dispersity, d.k, d.zeta, d.clip_attractive, d.rate, d.driving, d.dt, d.warmup_strain,
-      d.strain, d.skin, d.thermo_every, d.checkpoint_every, d.snapshot_every);
+  const std::string keys_help =
+      "Config keys (TOML [section] key = value, or --set section.key=value; unknown keys are errors):\n" +
+      configKeysHelp();
   auto* cmd = app.add_subcommand("run", "Simulate one state point and measure its rheology");
   cmd->footer(keys_help +
               "Exit codes: 0 done, 2 bad input, 3 numerical blow-up, 128+signal interrupted (resumable).");

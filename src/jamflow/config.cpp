@@ -8,10 +8,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <functional>
+#include <type_traits>
 #include <numbers>
 #include <sstream>
 #include <toml++/toml.h>
+#include <variant>
 
 #include "jamflow/errors.hpp"
 
@@ -19,59 +20,76 @@ namespace jamflow {
 
 namespace {
 
-enum class Kind { Integer, Real, Bool, String };
-
-struct KeySpec {
+// The config keys, one row each, in config.toml's order: key (section.key), the Config member it sets, unit,
+// one-line meaning, and how a resume or --from compares it (Physics: must be equal; Free: may change;
+// CorrelationSteps: equal in whole steps between correlator samples). A new key is a Config member, a row here
+// and its range check in Config::validate().
+using Member = std::variant<std::int64_t Config::*, double Config::*, bool Config::*, std::string Config::*>;
+enum class Compare { Physics, Free, CorrelationSteps };
+struct ConfigKey {
   const char* name;
-  Kind kind;
-  std::function<void(Config&, const toml::node&)> set;
+  Member member;
+  const char* unit;
+  const char* meaning;
+  Compare compare;
 };
 
-const char* kindName(Kind k) {
-  switch (k) {
-    case Kind::Integer: return "an integer";
-    case Kind::Real: return "a number";
-    case Kind::Bool: return "true or false";
-    case Kind::String: return "a string";
-  }
-  return "?";
-}
-
-double realOf(const toml::node& n) {
-  if (auto v = n.value<double>()) return *v;
-  return 0.0;
-}
-
-const std::vector<KeySpec>& keySpecs() {
-  static const std::vector<KeySpec> specs = {
-      {"system.n", Kind::Integer, [](Config& c, const toml::node& n) { c.n = *n.value<std::int64_t>(); }},
-      {"system.phi", Kind::Real, [](Config& c, const toml::node& n) { c.phi = realOf(n); }},
-      {"system.seed", Kind::Integer, [](Config& c, const toml::node& n) { c.seed = *n.value<std::int64_t>(); }},
-      {"system.dispersity", Kind::String,
-       [](Config& c, const toml::node& n) { c.dispersity = *n.value<std::string>(); }},
-      {"contact.k", Kind::Real, [](Config& c, const toml::node& n) { c.k = realOf(n); }},
-      {"contact.zeta", Kind::Real, [](Config& c, const toml::node& n) { c.zeta = realOf(n); }},
-      {"contact.clip_attractive", Kind::Bool,
-       [](Config& c, const toml::node& n) { c.clip_attractive = *n.value<bool>(); }},
-      {"shear.rate", Kind::Real, [](Config& c, const toml::node& n) { c.rate = realOf(n); }},
-      {"shear.driving", Kind::String, [](Config& c, const toml::node& n) { c.driving = *n.value<std::string>(); }},
-      {"run.dt", Kind::Real, [](Config& c, const toml::node& n) { c.dt = realOf(n); }},
-      {"run.warmup_strain", Kind::Real, [](Config& c, const toml::node& n) { c.warmup_strain = realOf(n); }},
-      {"run.strain", Kind::Real, [](Config& c, const toml::node& n) { c.strain = realOf(n); }},
-      {"run.skin", Kind::Real, [](Config& c, const toml::node& n) { c.skin = realOf(n); }},
-      {"output.thermo_every", Kind::Real, [](Config& c, const toml::node& n) { c.thermo_every = realOf(n); }},
-      {"output.checkpoint_every", Kind::Real,
-       [](Config& c, const toml::node& n) { c.checkpoint_every = realOf(n); }},
-      {"output.snapshot_every", Kind::Real, [](Config& c, const toml::node& n) { c.snapshot_every = realOf(n); }},
-      {"output.correlation_dt", Kind::Real, [](Config& c, const toml::node& n) { c.correlation_dt = realOf(n); }},
+const std::vector<ConfigKey>& configTable() {
+  static const std::vector<ConfigKey> keys = {
+      {"system.n", &Config::n, "", "number of particles", Compare::Physics},
+      {"system.phi", &Config::phi, "", "volume fraction (sets the box length)", Compare::Physics},
+      {"system.seed", &Config::seed, "", "seed of the random start", Compare::Physics},
+      {"system.dispersity", &Config::dispersity, "", "\"mono\" (d = 1) or \"bi\" (50:50, d = 1 and 1.4)",
+       Compare::Physics},
+      {"contact.k", &Config::k, "force / length", "normal spring constant", Compare::Physics},
+      {"contact.zeta", &Config::zeta, "force / velocity", "normal dashpot coefficient", Compare::Physics},
+      {"contact.clip_attractive", &Config::clip_attractive, "", "clip the contact force at zero: max(k h - zeta v_n, 0)",
+       Compare::Physics},
+      {"shear.rate", &Config::rate, "1 / time", "shear rate (flow x, gradient y)", Compare::Physics},
+      {"shear.driving", &Config::driving, "", "\"boundary\" (Lees-Edwards images only) or \"sllod\"",
+       Compare::Physics},
+      {"run.dt", &Config::dt, "time", "time step (velocity Verlet)", Compare::Physics},
+      {"run.warmup_strain", &Config::warmup_strain, "strain", "discarded strain before the measurement",
+       Compare::Physics},
+      {"run.strain", &Config::strain, "strain", "measured strain", Compare::Free},
+      {"run.skin", &Config::skin, "length", "neighbour-list skin", Compare::Physics},
+      {"output.thermo_every", &Config::thermo_every, "strain", "interval of thermo.csv rows", Compare::Physics},
+      {"output.checkpoint_every", &Config::checkpoint_every, "strain", "checkpoint interval (0: only at the end)",
+       Compare::Free},
+      {"output.snapshot_every", &Config::snapshot_every, "strain",
+       "interval of trajectory frames and H(r), S_m(k) snapshots (0: none)", Compare::Free},
+      {"output.correlation_dt", &Config::correlation_dt, "time",
+       "time between C_V / MSD correlator samples (whole steps, at least one)", Compare::CorrelationSteps},
   };
-  return specs;
+  return keys;
+}
+
+const char* kindName(const Member& m) {
+  switch (m.index()) {
+    case 0: return "an integer";
+    case 1: return "a number";
+    case 2: return "true or false";
+    default: return "a string";
+  }
+}
+
+// The value of a key in config.toml's notation (strings quoted; reals with all 17 digits, which read back to
+// the same bits, or, for people, the shortest form that does).
+std::string tomlValue(const Config& c, const Member& m, bool all_digits = true) {
+  return std::visit(
+      [&c, all_digits](auto member) -> std::string {
+        using T = std::remove_cvref_t<decltype(c.*member)>;
+        if constexpr (std::is_same_v<T, double>) return all_digits ? fmt::format("{:.17g}", c.*member) : fmt::format("{}", c.*member);
+        else if constexpr (std::is_same_v<T, std::string>) return fmt::format("\"{}\"", c.*member);
+        else return fmt::format("{}", c.*member);
+      },
+      m);
 }
 
 std::string didYouMean(const std::string& key) {
   std::string best;
   std::size_t best_d = 1000;
-  for (const auto& s : keySpecs()) {
+  for (const auto& s : configTable()) {
     const std::string name = s.name;
     std::size_t d = editDistance(key, name);
     const std::string leaf = name.substr(name.find('.') + 1);
@@ -85,30 +103,35 @@ std::string didYouMean(const std::string& key) {
   return best_d <= 4 ? fmt::format(" (did you mean '{}'?)", best) : std::string(" (see 'jamflow run --help' for keys)");
 }
 
-const KeySpec* findSpec(const std::string& key) {
-  for (const auto& s : keySpecs())
+const ConfigKey* findKey(const std::string& key) {
+  for (const auto& s : configTable())
     if (key == s.name) return &s;
   return nullptr;
 }
 
-bool typeMatches(Kind kind, const toml::node& n) {
-  switch (kind) {
-    case Kind::Integer: return n.is_integer();
-    case Kind::Real: return n.is_floating_point() || n.is_integer();
-    case Kind::Bool: return n.is_boolean();
-    case Kind::String: return n.is_string();
+bool typeMatches(const Member& m, const toml::node& n) {
+  switch (m.index()) {
+    case 0: return n.is_integer();
+    case 1: return n.is_floating_point() || n.is_integer();
+    case 2: return n.is_boolean();
+    default: return n.is_string();
   }
-  return false;
 }
 
 void setKey(Config& cfg, const std::string& key, const toml::node& node, const std::string& where) {
-  const KeySpec* spec = findSpec(key);
+  const ConfigKey* spec = findKey(key);
   if (!spec) throw InputError(fmt::format("{}: unknown key '{}'{}", where, key, didYouMean(key)));
-  if (!typeMatches(spec->kind, node))
-    throw InputError(fmt::format("{}: key '{}' must be {}", where, key, kindName(spec->kind)));
+  if (!typeMatches(spec->member, node))
+    throw InputError(fmt::format("{}: key '{}' must be {}", where, key, kindName(spec->member)));
   if (node.is_floating_point() && !std::isfinite(*node.value<double>()))
     throw InputError(fmt::format("{}: key '{}' must be a finite number (got {})", where, key, *node.value<double>()));
-  spec->set(cfg, node);
+  std::visit(
+      [&](auto member) {
+        using T = std::remove_cvref_t<decltype(cfg.*member)>;
+        if constexpr (std::is_same_v<T, double>) cfg.*member = *node.value<double>();  // integers widen
+        else cfg.*member = *node.value<T>();
+      },
+      spec->member);
 }
 
 std::string location(const std::string& origin, const toml::source_region& src) {
@@ -132,7 +155,16 @@ std::size_t editDistance(const std::string& a, const std::string& b) {
 
 std::vector<std::string> configKeys() {
   std::vector<std::string> out;
-  for (const auto& s : keySpecs()) out.emplace_back(s.name);
+  for (const auto& s : configTable()) out.emplace_back(s.name);
+  return out;
+}
+
+std::string configKeysHelp() {
+  const Config d;
+  std::string out;
+  for (const auto& s : configTable())
+    out += fmt::format("  {:<24} {}{} (default {})\n", s.name, s.meaning, *s.unit ? fmt::format(" [{}]", s.unit) : "",
+                       tomlValue(d, s.member, false));
   return out;
 }
 
@@ -189,16 +221,17 @@ void Config::validate() const {
 }
 
 std::string Config::toToml() const {
-  return fmt::format(
-      "# jamflow resolved configuration (rerun with: jamflow run config.toml -o NEWDIR)\n"
-      "[system]\nn = {}\nphi = {:.17g}\nseed = {}\ndispersity = \"{}\"\n\n"
-      "[contact]\nk = {:.17g}\nzeta = {:.17g}\nclip_attractive = {}\n\n"
-      "[shear]\nrate = {:.17g}\ndriving = \"{}\"\n\n"
-      "[run]\ndt = {:.17g}\nwarmup_strain = {:.17g}\nstrain = {:.17g}\nskin = {:.17g}\n\n"
-      "[output]\nthermo_every = {:.17g}\ncheckpoint_every = {:.17g}\nsnapshot_every = {:.17g}\n"
-      "correlation_dt = {:.17g}\n",
-      n, phi, seed, dispersity, k, zeta, clip_attractive, rate, driving, dt, warmup_strain, strain, skin, thermo_every,
-      checkpoint_every, snapshot_every, correlation_dt);
+  std::string out = "# jamflow resolved configuration (rerun with: jamflow run config.toml -o NEWDIR)\n";
+  std::string section;
+  for (const auto& s : configTable()) {
+    const std::string name = s.name, sec = name.substr(0, name.find('.'));
+    if (sec != section) {
+      out += fmt::format("{}[{}]\n", section.empty() ? "" : "\n", sec);
+      section = sec;
+    }
+    out += fmt::format("{} = {}\n", name.substr(sec.size() + 1), tomlValue(*this, s.member));
+  }
+  return out;
 }
 
 std::int64_t Config::correlationEverySteps() const {
@@ -206,20 +239,12 @@ std::int64_t Config::correlationEverySteps() const {
 }
 
 std::string Config::firstPhysicsDifference(const Config& o) const {
-  if (n != o.n) return "system.n";
-  if (phi != o.phi) return "system.phi";
-  if (seed != o.seed) return "system.seed";
-  if (dispersity != o.dispersity) return "system.dispersity";
-  if (k != o.k) return "contact.k";
-  if (zeta != o.zeta) return "contact.zeta";
-  if (clip_attractive != o.clip_attractive) return "contact.clip_attractive";
-  if (rate != o.rate) return "shear.rate";
-  if (driving != o.driving) return "shear.driving";
-  if (dt != o.dt) return "run.dt";
-  if (warmup_strain != o.warmup_strain) return "run.warmup_strain";
-  if (skin != o.skin) return "run.skin";
-  if (thermo_every != o.thermo_every) return "output.thermo_every";
-  if (correlationEverySteps() != o.correlationEverySteps()) return "output.correlation_dt";
+  for (const auto& s : configTable()) {
+    const bool differ = s.compare == Compare::CorrelationSteps
+                            ? correlationEverySteps() != o.correlationEverySteps()
+                            : std::visit([&](auto member) { return this->*member != o.*member; }, s.member);
+    if (differ && s.compare != Compare::Free) return s.name;
+  }
   return "";
 }
 
@@ -264,9 +289,9 @@ void applyOverride(Config& cfg, const std::string& assignment) {
   const std::string key = assignment.substr(0, eq);
   std::string value = assignment.substr(eq + 1);
   if (value.empty()) throw InputError(fmt::format("--set {}: missing value", key));
-  const KeySpec* spec = findSpec(key);
+  const ConfigKey* spec = findKey(key);
   if (!spec) throw InputError(fmt::format("--set: unknown key '{}'{}", key, didYouMean(key)));
-  if (spec->kind == Kind::String && value.front() != '"') value = "\"" + value + "\"";
+  if (std::holds_alternative<std::string Config::*>(spec->member) && value.front() != '"') value = "\"" + value + "\"";
   toml::table t;
   try {
     t = toml::parse(std::string_view("v = " + value), std::string_view("--set"));

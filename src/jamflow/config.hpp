@@ -1,9 +1,6 @@
 // Config: every run parameter, its default, TOML parsing with strict validation, and the resolved dump.
-// Keys (TOML sections.keys):
-//   system.n, system.phi, system.seed, system.dispersity ("mono" | "bi": 50:50, diameter ratio 1.4)
-//   contact.k, contact.zeta, contact.clip_attractive
-//   shear.rate, shear.driving ("boundary" | "sllod")
-//   run.dt, run.warmup_strain, run.strain, run.skin
+// Keys (TOML section.key): one table in config.cpp (key, member, unit, meaning, how a resume compares it) that
+// parsing, --set, config.toml, the resume check and `jamflow run --help` all read. Among them:
 //   output.thermo_every, output.checkpoint_every, output.snapshot_every   (strain units; 0 = never)
 //   output.correlation_dt   time between samples of the C_V / MSD correlators (time units, rounded to whole
 //                           steps, at least one step; default 0.1, far below the contact time π√(μ/k) ≈ 2.2)
@@ -65,6 +62,8 @@ Config parseConfig(const std::string& text, const std::string& origin);
 void applyOverride(Config& cfg, const std::string& assignment);
 
 std::vector<std::string> configKeys();
+// One line per key: name, meaning, [unit], default (the help text of `jamflow run`).
+std::string configKeysHelp();
 
 // Levenshtein distance, for did-you-mean suggestions (also used by the study parser).
 std::size_t editDistance(const std::string& a, const std::string& b);

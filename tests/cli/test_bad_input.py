@@ -269,7 +269,7 @@ def _(ctx):
 
 def config_keys(ctx):
     rc, out, err = ctx.jf.run("run", "--help", timeout=30)
-    keys = re.findall(r"^\s+([a-z_]+\.[a-z_]+)\s*$", out + err, re.MULTILINE)
+    keys = re.findall(r"^  ([a-z_]+\.[a-z_]+) +\S.*\(default .*\)$", out + err, re.MULTILINE)
     if len(keys) < 10:
         raise RuntimeError(f"cannot read the config keys from 'jamflow run --help' (found {keys})")
     return keys

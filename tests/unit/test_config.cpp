@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
+#include <set>
 #include <string>
 #include <unistd.h>
 
@@ -149,6 +151,39 @@ TEST(Config, FullTomlFileAndRoundTrip) {
   other.strain = 9.0;  // run length is not physics
   EXPECT_EQ(c.firstPhysicsDifference(other), "");
   expectInputError([] { loadConfigFile("/nonexistent/dir/none.toml"); }, {"cannot read", "none.toml"});
+}
+
+// The key table is the one source: every key of configKeys() is settable through --set, appears in the dump
+// with the value set, is named by the resume check when it is physics (and only then), and has a help line
+// with its default. The expected "free" set is written here independently.
+TEST(Config, EveryKeyGoesThroughTheOneTable) {
+  const std::set<std::string> free = {"run.strain", "output.checkpoint_every", "output.snapshot_every"};
+  const std::map<std::string, std::string> changed = {
+      {"system.n", "4000"},          {"system.phi", "0.6"},          {"system.seed", "7"},
+      {"system.dispersity", "bi"},   {"contact.k", "2"},             {"contact.zeta", "1"},
+      {"contact.clip_attractive", "true"}, {"shear.rate", "0.003"},  {"shear.driving", "sllod"},
+      {"run.dt", "0.01"},            {"run.warmup_strain", "0.25"},  {"run.strain", "5"},
+      {"run.skin", "0.3"},           {"output.thermo_every", "0.05"}, {"output.checkpoint_every", "0.125"},
+      {"output.snapshot_every", "0.75"}, {"output.correlation_dt", "0.3"}};
+  const std::vector<std::string> keys = configKeys();
+  ASSERT_EQ(keys.size(), changed.size());
+  const std::string help = configKeysHelp();
+  const Config base;
+  for (const std::string& key : keys) {
+    ASSERT_TRUE(changed.count(key)) << key;
+    Config c = base;
+    applyOverride(c, key + "=" + changed.at(key));
+    const std::string leaf = key.substr(key.find('.') + 1);
+    const std::string toml = c.toToml();
+    const std::string value = changed.at(key);
+    EXPECT_NE(toml.find("\n" + leaf + " = "), std::string::npos) << key;
+    EXPECT_NE(toml, base.toToml()) << key << " did not reach the dump";
+    EXPECT_EQ(parseConfig(toml, "dump").toToml(), toml) << key;
+    EXPECT_EQ(base.firstPhysicsDifference(c), free.count(key) ? "" : key) << key;
+    EXPECT_NE(help.find("  " + key + " "), std::string::npos) << key;
+  }
+  EXPECT_NE(help.find("shear.rate"), std::string::npos);
+  EXPECT_NE(help.find("(default 0.01)"), std::string::npos) << help;
 }
 
 TEST(Config, IntegerAcceptedForRealKey) {

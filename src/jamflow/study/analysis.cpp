@@ -77,6 +77,58 @@ CsvTable readCsv(const std::string& path) {
   return t;
 }
 
+namespace {
+
+// The per-point quantities, one row each, in summary.csv's column order (a column `name`, then `name_err`
+// where there is an error member): where each comes from —
+//   MeanErr   summary.json {"mean", "err"} member `name`;
+//   Snapshot  the same, from summary.json and superseded by the point's analysis.json (`jamflow analyze`);
+//   Number    a plain summary.json number;
+//   Study     computed by the study itself (the scale collapse), not read.
+// A new per-point quantity is a PointResult member and a row here.
+enum class Source { MeanErr, Snapshot, Number, Study };
+struct PointColumn {
+  const char* name;
+  double PointResult::*value;
+  double PointResult::*err;  // nullptr: none
+  Source source;
+};
+
+const std::vector<PointColumn>& pointColumns() {
+  using R = PointResult;
+  static const std::vector<PointColumn> c = {
+      {"S", &R::S, &R::S_err, Source::MeanErr},
+      {"P", &R::P, &R::P_err, Source::MeanErr},
+      {"T", &R::T, &R::T_err, Source::MeanErr},
+      {"z", &R::z, &R::z_err, Source::MeanErr},
+      {"tau", &R::tau, &R::tau_err, Source::MeanErr},
+      {"tau_int", &R::tau_int, nullptr, Source::MeanErr},
+      {"tau_collapse", &R::tau_collapse, &R::tau_collapse_err, Source::Study},
+      {"D", &R::D, &R::D_err, Source::MeanErr},
+      {"D_y", &R::D_y, &R::D_y_err, Source::MeanErr},
+      {"D_z", &R::D_z, &R::D_z_err, Source::MeanErr},
+      {"l_c", &R::l_c, &R::l_c_err, Source::MeanErr},
+      {"xi", &R::xi, &R::xi_err, Source::Snapshot},
+      {"xi_collapse", &R::xi_collapse, &R::xi_collapse_err, Source::Study},
+      {"xi_amp", &R::xi_amp, nullptr, Source::Snapshot},
+      {"xi_offset", &R::xi_offset, nullptr, Source::Snapshot},
+      {"xi_k", &R::xi_k, &R::xi_k_err, Source::Snapshot},
+      {"chi_m", &R::chi_m, &R::chi_m_err, Source::Snapshot},
+      {"q6", &R::q6, nullptr, Source::Snapshot},
+      {"layering", &R::layering, nullptr, Source::Snapshot},
+      {"ordered", &R::ordered, nullptr, Source::Study},  // read below: a boolean, 1 / 0
+      {"measured_strain", &R::measured_strain, nullptr, Source::Number},
+      {"max_profile_deviation", &R::max_profile_deviation, nullptr, Source::Number},
+      {"energy_balance", &R::energy_balance, nullptr, Source::Number},
+      {"steps", &R::steps, nullptr, Source::Number},
+      {"wall_seconds", &R::wall_seconds, nullptr, Source::Number},
+      {"ns_per_particle_step", &R::ns_per_particle_step, nullptr, Source::Number},
+  };
+  return c;
+}
+
+}  // namespace
+
 bool readPointSummary(const std::string& point_dir, PointResult& r) {
   const std::string path = (fs::path(point_dir) / "summary.json").string();
   if (!fileExists(path)) return false;
@@ -84,105 +136,33 @@ bool readPointSummary(const std::string& point_dir, PointResult& r) {
   r.L = j.numberAt("L");
   r.rate = j.numberAt("rate");
   if (const double n = j.numberAt("n"); std::isfinite(n)) r.n = static_cast<std::int64_t>(n);
-  r.S = j.meanAt("S");
-  r.S_err = j.errAt("S");
-  r.P = j.meanAt("P");
-  r.P_err = j.errAt("P");
-  r.T = j.meanAt("T");
-  r.T_err = j.errAt("T");
-  r.z = j.meanAt("z");
-  r.z_err = j.errAt("z");
-  r.tau = j.meanAt("tau");
-  r.tau_err = j.errAt("tau");
-  r.tau_int = j.meanAt("tau_int");
-  r.D = j.meanAt("D");
-  r.D_err = j.errAt("D");
-  r.D_y = j.meanAt("D_y");
-  r.D_y_err = j.errAt("D_y");
-  r.D_z = j.meanAt("D_z");
-  r.D_z_err = j.errAt("D_z");
-  r.l_c = j.meanAt("l_c");
-  r.l_c_err = j.errAt("l_c");
+  auto read = [&r](const Json& src, Source which) {
+    for (const PointColumn& c : pointColumns()) {
+      if (c.source != which) continue;
+      if (which == Source::Number) {
+        r.*c.value = src.numberAt(c.name);
+        continue;
+      }
+      r.*c.value = src.meanAt(c.name);
+      if (c.err) r.*c.err = src.errAt(c.name);
+    }
+  };
+  read(j, Source::MeanErr);
+  read(j, Source::Number);
   // The snapshot measures; a later `jamflow analyze` of the point (analysis.json) supersedes them.
-  auto snapshotMeasures = [&r](const Json& src) {
-    r.xi = src.meanAt("xi");
-    r.xi_err = src.errAt("xi");
-    r.xi_amp = src.meanAt("xi_amp");
-    r.xi_offset = src.meanAt("xi_offset");
-    r.xi_k = src.meanAt("xi_k");
-    r.xi_k_err = src.errAt("xi_k");
-    r.chi_m = src.meanAt("chi_m");
-    r.chi_m_err = src.errAt("chi_m");
-    r.q6 = src.meanAt("q6");
-    r.layering = src.meanAt("layering");
+  auto snapshotMeasures = [&](const Json& src) {
+    read(src, Source::Snapshot);
     if (const Json* o = src.find("ordered")) r.ordered = o->boolean() ? 1.0 : 0.0;
   };
   snapshotMeasures(j);
   const std::string analysis_path = (fs::path(point_dir) / "analysis.json").string();
   if (fileExists(analysis_path)) snapshotMeasures(Json::parse(readFile(analysis_path), analysis_path));
-  r.measured_strain = j.numberAt("measured_strain");
-  r.max_profile_deviation = j.numberAt("max_profile_deviation");
-  r.energy_balance = j.numberAt("energy_balance");
-  r.steps = j.numberAt("steps");
-  r.wall_seconds = j.numberAt("wall_seconds");
-  r.ns_per_particle_step = j.numberAt("ns_per_particle_step");
   return true;
 }
 
 namespace {
 
 std::string csvNumber(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "nan"; }
-
-struct Column {
-  const char* name;
-  double PointResult::*field;
-};
-
-const std::vector<Column>& csvColumns() {
-  static const std::vector<Column> c = {
-      {"S", &PointResult::S},
-      {"S_err", &PointResult::S_err},
-      {"P", &PointResult::P},
-      {"P_err", &PointResult::P_err},
-      {"T", &PointResult::T},
-      {"T_err", &PointResult::T_err},
-      {"z", &PointResult::z},
-      {"z_err", &PointResult::z_err},
-      {"tau", &PointResult::tau},
-      {"tau_err", &PointResult::tau_err},
-      {"tau_int", &PointResult::tau_int},
-      {"tau_collapse", &PointResult::tau_collapse},
-      {"tau_collapse_err", &PointResult::tau_collapse_err},
-      {"D", &PointResult::D},
-      {"D_err", &PointResult::D_err},
-      {"D_y", &PointResult::D_y},
-      {"D_y_err", &PointResult::D_y_err},
-      {"D_z", &PointResult::D_z},
-      {"D_z_err", &PointResult::D_z_err},
-      {"l_c", &PointResult::l_c},
-      {"l_c_err", &PointResult::l_c_err},
-      {"xi", &PointResult::xi},
-      {"xi_err", &PointResult::xi_err},
-      {"xi_collapse", &PointResult::xi_collapse},
-      {"xi_collapse_err", &PointResult::xi_collapse_err},
-      {"xi_amp", &PointResult::xi_amp},
-      {"xi_offset", &PointResult::xi_offset},
-      {"xi_k", &PointResult::xi_k},
-      {"xi_k_err", &PointResult::xi_k_err},
-      {"chi_m", &PointResult::chi_m},
-      {"chi_m_err", &PointResult::chi_m_err},
-      {"q6", &PointResult::q6},
-      {"layering", &PointResult::layering},
-      {"ordered", &PointResult::ordered},
-      {"measured_strain", &PointResult::measured_strain},
-      {"max_profile_deviation", &PointResult::max_profile_deviation},
-      {"energy_balance", &PointResult::energy_balance},
-      {"steps", &PointResult::steps},
-      {"wall_seconds", &PointResult::wall_seconds},
-      {"ns_per_particle_step", &PointResult::ns_per_particle_step},
-  };
-  return c;
-}
 
 // Seed average of one quantity.
 ValueError average(const std::vector<const PointResult*>& pts, double PointResult::*v, double PointResult::*e) {
@@ -246,7 +226,7 @@ std::string entryJson(const Entry& e) {
 
 std::string summaryCsvHeader() {
   std::string h = "N,L,rate,seed";
-  for (const auto& c : csvColumns()) h += std::string(",") + c.name;
+  for (const auto& c : pointColumns()) h += fmt::format(",{}{}", c.name, c.err ? fmt::format(",{}_err", c.name) : "");
   return h + ",dir\n";
 }
 
@@ -370,7 +350,7 @@ StudyAnalysis analyseStudy(const std::string& dir, const StudySpec& spec) {
   out.summary_csv = summaryCsvHeader();
   for (const auto& p : out.points) {
     std::string row = fmt::format("{},{},{},{}", p.n, csvNumber(p.L), csvNumber(p.rate), p.seed);
-    for (const auto& c : csvColumns()) row += "," + csvNumber(p.*(c.field));
+    for (const auto& c : pointColumns()) row += "," + csvNumber(p.*c.value) + (c.err ? "," + csvNumber(p.*c.err) : "");
     out.summary_csv += row + "," + p.dir + "\n";
   }
 
