@@ -234,6 +234,11 @@ std::string Config::toToml() const {
   return out;
 }
 
+std::int64_t Config::stepsForStrain(double strain_amount) const {
+  if (rate <= 0.0) return 0;
+  return static_cast<std::int64_t>(std::llround(strain_amount / (rate * dt)));
+}
+
 std::int64_t Config::correlationEverySteps() const {
   return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::llround(correlation_dt / dt)));
 }

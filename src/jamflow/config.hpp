@@ -41,6 +41,8 @@ struct Config {
   double correlation_dt = 0.1;
   // Steps between correlator samples: round(correlation_dt / dt), at least 1.
   std::int64_t correlationEverySteps() const;
+  // Steps that shear the box by `strain`: round(strain / (rate dt)); 0 without shear. The one strain → steps.
+  std::int64_t stepsForStrain(double strain) const;
 
   double mass = 1.0;  // not configurable: the unit of mass
 

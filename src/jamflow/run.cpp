@@ -1,5 +1,6 @@
 // Run driver (see run.hpp): directory policy, the step loop with its output schedule, checkpoints, signals.
 #include "jamflow/run.hpp"
+#include "jamflow/format.hpp"
 #include "jamflow/thread_model.hpp"
 
 #include <fmt/format.h>
@@ -32,14 +33,9 @@ namespace {
 std::atomic<int> g_signal{0};
 extern "C" void onSignal(int sig) { g_signal.store(sig); }
 
-std::int64_t stepsFor(double strain, const Config& cfg) {
-  if (cfg.rate <= 0.0) return 0;
-  return static_cast<std::int64_t>(std::llround(strain / (cfg.rate * cfg.dt)));
-}
 
-std::string jsonNumber(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : "null"; }
 std::string jsonStat(const MeanError& m) {
-  return fmt::format("{{\"mean\": {}, \"err\": {}}}", jsonNumber(m.mean), jsonNumber(m.err));
+  return jsonMeanErr(m.mean, m.err);
 }
 
 class RunDirectory {
@@ -215,18 +211,18 @@ int runCommand(const RunOptions& opts) {
     state.config_toml = cfg.toToml();
   }
 
-  const std::int64_t warmup_steps = stepsFor(cfg.warmup_strain, cfg);
-  const std::int64_t total_steps = warmup_steps + stepsFor(cfg.strain, cfg);
-  const std::int64_t thermo_every = std::max<std::int64_t>(1, stepsFor(cfg.thermo_every, cfg));
+  const std::int64_t warmup_steps = cfg.stepsForStrain(cfg.warmup_strain);
+  const std::int64_t total_steps = warmup_steps + cfg.stepsForStrain(cfg.strain);
+  const std::int64_t thermo_every = std::max<std::int64_t>(1, cfg.stepsForStrain(cfg.thermo_every));
   // The ordering monitor (Q6, layering: ~28 ms at N = 80000) on the thermo rows every kOrderStrain of strain, and
   // never more often than every kOrderMinSteps steps (≤ 1 % of the step time): enough to see ordering, which
   // takes strain units.
   constexpr double kOrderStrain = 0.1;
   constexpr std::int64_t kOrderMinSteps = 2000;
-  const std::int64_t order_wanted = std::max(stepsFor(kOrderStrain, cfg), kOrderMinSteps);
+  const std::int64_t order_wanted = std::max(cfg.stepsForStrain(kOrderStrain), kOrderMinSteps);
   const std::int64_t order_every = thermo_every * ((order_wanted + thermo_every - 1) / thermo_every);
-  const std::int64_t checkpoint_every = cfg.checkpoint_every > 0 ? std::max<std::int64_t>(1, stepsFor(cfg.checkpoint_every, cfg)) : 0;
-  const std::int64_t snapshot_every = cfg.snapshot_every > 0 ? std::max<std::int64_t>(1, stepsFor(cfg.snapshot_every, cfg)) : 0;
+  const std::int64_t checkpoint_every = cfg.checkpoint_every > 0 ? std::max<std::int64_t>(1, cfg.stepsForStrain(cfg.checkpoint_every)) : 0;
+  const std::int64_t snapshot_every = cfg.snapshot_every > 0 ? std::max<std::int64_t>(1, cfg.stepsForStrain(cfg.snapshot_every)) : 0;
   const double run_rate_dt = cfg.rate * cfg.dt;
 
   OnTheFlyAnalysis analysis(cfg, sys);

@@ -329,6 +329,12 @@ void readRow(hid_t file, const std::string& path, hid_t type, std::uint64_t row,
 }
 }  // namespace
 
+bool trajectoryWritersMayShareAProcess() {
+  hbool_t threadsafe = 0;
+  H5is_library_threadsafe(&threadsafe);
+  return threadsafe != 0;
+}
+
 std::uint64_t trajectoryFrameCount(const std::string& path) {
   FileHandle f(path);
   return dimsOf(f.id, "/particles/all/position/value", path).at(0);

@@ -52,6 +52,8 @@ struct TrajectoryFrame {
 
 // Throws InputError for a missing or corrupt file.
 std::uint64_t trajectoryFrameCount(const std::string& path);
+// Whether the HDF5 library may be used by several threads at once (several runs of a study in one process).
+bool trajectoryWritersMayShareAProcess();
 TrajectoryFrame readTrajectoryFrame(const std::string& path, std::uint64_t frame);
 
 }  // namespace jamflow

@@ -11,7 +11,7 @@ add_executable(jamflow_analysis_tests
   test_order_parameters.cpp
   test_xi_estimators.cpp
 )
-target_link_libraries(jamflow_analysis_tests PRIVATE jamflow_core GTest::gtest_main jamflow_warnings)
+target_link_libraries(jamflow_analysis_tests PRIVATE jamflow_core ZLIB::ZLIB GTest::gtest_main jamflow_warnings)
 target_compile_definitions(jamflow_analysis_tests PRIVATE JAMFLOW_BIN="$<TARGET_FILE:jamflow>")
 add_dependencies(jamflow_analysis_tests jamflow)
 jamflow_scaled_timeout(ANALYSIS_TIMEOUT 300)

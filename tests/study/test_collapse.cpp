@@ -6,8 +6,9 @@
 
 #include "jamflow/study/collapse.hpp"
 #include "jamflow/study/fit.hpp"
-#include "jamflow/study/optimize.hpp"
+#include "jamflow/optimize.hpp"
 
+using namespace jamflow;
 using namespace jamflow::study;
 
 TEST(Optimize, NelderMeadFindsRosenbrockMinimum) {

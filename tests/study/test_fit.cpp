@@ -8,6 +8,7 @@
 #include "jamflow/study/fit.hpp"
 #include "jamflow/study/json.hpp"
 
+using namespace jamflow;
 using namespace jamflow::study;
 
 namespace {

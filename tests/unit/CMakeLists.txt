@@ -18,7 +18,7 @@ add_executable(jamflow_unit_tests
   test_system.cpp
   test_statistics.cpp
 )
-target_link_libraries(jamflow_unit_tests PRIVATE jamflow_core GTest::gtest_main jamflow_warnings)
+target_link_libraries(jamflow_unit_tests PRIVATE jamflow_core ZLIB::ZLIB GTest::gtest_main jamflow_warnings)
 target_compile_definitions(jamflow_unit_tests PRIVATE JAMFLOW_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
 jamflow_scaled_timeout(UNIT_TIMEOUT 60)
 jamflow_scaled_timeout(PHYSICS_TIMEOUT 120)

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <set>
 
+#include "jamflow/format.hpp"
 #include "jamflow/analysis/heterogeneity.hpp"
 #include "jamflow/analysis/pair_correlation.hpp"
 #include "jamflow/analysis/picture.hpp"
@@ -26,7 +27,6 @@ namespace jamflow::analysis {
 
 namespace {
 
-std::string jsonNum(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "null"; }
 
 std::string jsonString(const std::string& s) {
   std::string out = "\"";
@@ -94,7 +94,7 @@ int analyzeCommand(const AnalyzeOptions& opts) {
   std::int64_t warmup_steps = -1;
   if (is_run && !opts.all_frames) {
     const Config cfg = loadConfigFile((src / "config.toml").string());
-    if (cfg.rate > 0) warmup_steps = static_cast<std::int64_t>(std::llround(cfg.warmup_strain / (cfg.rate * cfg.dt)));
+    if (cfg.rate > 0) warmup_steps = cfg.stepsForStrain(cfg.warmup_strain);
   }
   if (!in_place) {
     fs::create_directories(out, ec);
@@ -147,7 +147,7 @@ int analyzeCommand(const AnalyzeOptions& opts) {
   const std::string json = fmt::format(
       "{{\n  \"source\": {},\n  \"frames\": {},\n  \"particles\": {},\n  {}\"seconds_per_frame\": {}\n}}\n",
       jsonString(traj.string()), used.size(), particles, snaps.summaryMembers(),
-      jsonNum(seconds / static_cast<double>(used.size())));
+      jsonNumber(seconds / static_cast<double>(used.size()), 10));
   writeFileAtomically((out / "analysis.json").string(), json);
   if (!opts.quiet)
     std::fprintf(stderr, "jamflow: analyzed %zu frame(s) of %s: xi = %.4g +- %.2g, xi_k = %.4g +- %.2g, Q6 = %.3f%s; "

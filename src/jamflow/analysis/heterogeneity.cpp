@@ -8,7 +8,7 @@
 #include <stdexcept>
 
 #include "jamflow/analysis/dynamics.hpp"
-#include "jamflow/study/optimize.hpp"
+#include "jamflow/optimize.hpp"
 
 namespace jamflow::analysis {
 
@@ -76,7 +76,7 @@ TailFit tailOnce(const Shells& s, double r_hi) {
     return shh - sgh * sgh / sgg;
   };
   const double lo = std::log(0.05), hi = std::log(std::max(1.0, 2.0 * s.r[end - 1]));
-  const study::Minimum1D m = study::minimize1D(chi2, lo, hi, 121, 1e-9);
+  const Minimum1D m = minimize1D(chi2, lo, hi, 121, 1e-9);
   chi2(m.x);
   if (!(amplitude > 0) || m.x >= hi - 1e-6) return f;  // no positive tail, or no decay inside the window
   f.xi = std::exp(m.x);

@@ -25,6 +25,7 @@
 #include <omp.h>
 #include <time.h>
 
+#include "jamflow/format.hpp"
 #include "jamflow/analysis/dynamics.hpp"
 #include "jamflow/analysis/heterogeneity.hpp"
 #include "jamflow/analysis/multitau.hpp"
@@ -63,11 +64,11 @@ int levelsFor(std::int64_t lag_steps, int p) {
   return l;
 }
 
-std::string jsonNum(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "null"; }
+std::string jsonNum(double v) { return jsonNumber(v, 10); }
 std::string jsonStat(const char* key, double mean, double err) {
-  return fmt::format("\"{}\": {{\"mean\": {}, \"err\": {}}}", key, jsonNum(mean), jsonNum(err));
+  return fmt::format("\"{}\": {}", key, jsonMeanErr(mean, err, 10));
 }
-std::string csvNum(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "nan"; }
+std::string csvNum(double v) { return csvNumber(v, 10); }
 
 std::string tableCsv(const char* header, const CorrTable& t) {
   std::string out = header;
@@ -230,8 +231,7 @@ OnTheFlyAnalysis::OnTheFlyAnalysis(const Config& cfg, const System& sys) : impl_
   a.every = cfg.correlationEverySteps();
   a.dt = cfg.dt * static_cast<double>(a.every);
   a.K = std::min(a.n, kMaxTracers);
-  a.planned_steps =
-      cfg.rate > 0 ? static_cast<std::int64_t>(std::llround(cfg.strain / (cfg.rate * cfg.dt))) / a.every : 0;
+  a.planned_steps = cfg.stepsForStrain(cfg.strain) / a.every;
   const std::int64_t ten_over_rate =
       cfg.rate > 0 ? static_cast<std::int64_t>(std::ceil(10.0 / (cfg.rate * a.dt))) : 1000000;
   const std::int64_t cover = std::max<std::int64_t>({ten_over_rate, a.planned_steps, 16});

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "jamflow/format.hpp"
 #include "jamflow/analysis/order_parameters.hpp"
 #include "jamflow/analysis/pair_correlation.hpp"
 #include "jamflow/files.hpp"
@@ -14,9 +15,8 @@
 namespace jamflow::analysis {
 
 namespace {
-std::string jsonNum(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "null"; }
 std::string member(const char* key, double mean, double err) {
-  return fmt::format("\"{}\": {{\"mean\": {}, \"err\": {}}},\n  ", key, jsonNum(mean), jsonNum(err));
+  return fmt::format("\"{}\": {},\n  ", key, jsonMeanErr(mean, err, 10));
 }
 ValueError meanError(const std::vector<double>& v) {
   const MeanError m = blockAverage(v);

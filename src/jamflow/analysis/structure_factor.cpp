@@ -10,7 +10,7 @@
 #include <stdexcept>
 
 #include "jamflow/analysis/dynamics.hpp"
-#include "jamflow/study/optimize.hpp"
+#include "jamflow/optimize.hpp"
 
 namespace jamflow::analysis {
 
@@ -188,7 +188,7 @@ OzFit fitOrnsteinZernike(const std::vector<double>& k, const std::vector<double>
     double best_xi = xi_lo, c = 0, slope = 0, chi = 0;
     for (int it = 0; it < 2; ++it) {
       auto q = [&](double lx) { return ozLinear(kk, ss, bb, wgt, end, std::exp(lx), c, slope, chi); };
-      const study::Minimum1D m = study::minimize1D(q, std::log(xi_lo), std::log(xi_hi), 201, 1e-9);
+      const Minimum1D m = minimize1D(q, std::log(xi_lo), std::log(xi_hi), 201, 1e-9);
       best_xi = std::exp(m.x);
       q(std::log(best_xi));
       for (std::size_t j = 0; j < end; ++j) {

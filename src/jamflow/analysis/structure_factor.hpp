@@ -13,7 +13,7 @@
 //       fields, docs/analysis.md.) S(k) = |Σ_i e^{ik·r_i}|²/N is still measured and written to sk.csv.
 //       Weighted least squares with σ_j = S_fit(k_j) / sqrt(vectors_j · snapshots) (|F_k|² of
 //       a Gaussian field is exponentially distributed); (c, χ_m) are linear for fixed ξ, ξ by a scan of ln ξ
-//       and golden section (study::minimize1D). Window: k_fit = min(k_max, max(kFitMin, kFitTimesXi / ξ_k)),
+//       and golden section (minimize1D). Window: k_fit = min(k_max, max(kFitMin, kFitTimesXi / ξ_k)),
 //       iterated from k_max: the plateau and the decay (k ξ up to ~6) at every ξ, and at least k = 2.5, so that
 //       d is fixed by the shells beyond the OZ turnover at large ξ.
 //   Errors: jackknife over contiguous blocks of snapshots (at most 8 blocks), so that correlated consecutive

@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "jamflow/format.hpp"
 #include "jamflow/errors.hpp"
 #include "jamflow/files.hpp"
 #include "jamflow/study/collapse.hpp"
@@ -162,7 +163,6 @@ bool readPointSummary(const std::string& point_dir, PointResult& r) {
 
 namespace {
 
-std::string csvNumber(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "nan"; }
 
 // Seed average of one quantity.
 ValueError average(const std::vector<const PointResult*>& pts, double PointResult::*v, double PointResult::*e) {

@@ -9,7 +9,7 @@
 #include <numeric>
 #include <random>
 
-#include "jamflow/study/optimize.hpp"
+#include "jamflow/optimize.hpp"
 
 namespace jamflow::study {
 

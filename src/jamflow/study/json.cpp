@@ -193,7 +193,6 @@ double Json::errAt(const std::string& key) const {
   return v->numberAt("err");
 }
 
-std::string jsonNumber(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : "null"; }
 
 std::string jsonString(const std::string& s) {
   std::string out = "\"";

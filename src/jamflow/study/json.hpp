@@ -3,6 +3,8 @@
 // InputError naming the origin and the byte offset.
 #pragma once
 
+#include "jamflow/format.hpp"
+
 #include <map>
 #include <memory>
 #include <string>
@@ -48,7 +50,7 @@ class Json {
 };
 
 // JSON number text: finite values with 12 significant digits, NaN/inf as null.
-std::string jsonNumber(double v);
+// jsonNumber: format.hpp
 // Quoted JSON string with escapes.
 std::string jsonString(const std::string& s);
 

@@ -4,7 +4,6 @@
 #include "jamflow/study/scheduler.hpp"
 
 #include <fmt/format.h>
-#include <hdf5.h>
 #include <omp.h>
 #include <unistd.h>
 
@@ -26,6 +25,7 @@
 #include "jamflow/errors.hpp"
 #include "jamflow/files.hpp"
 #include "jamflow/run.hpp"
+#include "jamflow/trajectory.hpp"
 #include "jamflow/study/analysis.hpp"
 #include "jamflow/study/json.hpp"
 #include "jamflow/study/study_config.hpp"
@@ -375,9 +375,7 @@ int studyCommand(const StudyOptions& opts) {
     jobs = total;
   }
   if (jobs > 1 && spec.base.snapshot_every > 0) {
-    hbool_t ts = 0;
-    H5is_library_threadsafe(&ts);
-    if (!ts) {
+    if (!trajectoryWritersMayShareAProcess()) {
       std::fprintf(stderr, "jamflow study: this HDF5 library is not thread-safe; running one job at a time\n");
       jobs = 1;
     }

@@ -15,10 +15,7 @@
 namespace jamflow::study {
 
 std::int64_t StudyPoint::steps() const {
-  const double per = config.rate * config.dt;
-  if (!(per > 0)) return 0;
-  return static_cast<std::int64_t>(std::llround(warmup_strain / per)) +
-         static_cast<std::int64_t>(std::llround(strain / per));
+  return config.stepsForStrain(warmup_strain) + config.stepsForStrain(strain);
 }
 
 std::string rateLabel(double rate) {

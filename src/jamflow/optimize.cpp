@@ -1,11 +1,11 @@
 // Nelder–Mead and a scan + golden-section 1-D minimiser (see optimize.hpp).
-#include "jamflow/study/optimize.hpp"
+#include "jamflow/optimize.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 
-namespace jamflow::study {
+namespace jamflow {
 
 Minimum nelderMead(const Objective& f, std::vector<double> x0, const std::vector<double>& step, int max_evals,
                    double ftol) {
@@ -124,4 +124,4 @@ Minimum1D minimize1D(const std::function<double(double)>& f, double lo, double h
   return out;
 }
 
-}  // namespace jamflow::study
+}  // namespace jamflow

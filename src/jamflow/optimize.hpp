@@ -7,7 +7,7 @@
 #include <functional>
 #include <vector>
 
-namespace jamflow::study {
+namespace jamflow {
 
 struct Minimum {
   std::vector<double> x;
@@ -28,4 +28,4 @@ struct Minimum1D {
 Minimum1D minimize1D(const std::function<double(double)>& f, double lo, double hi, int n_scan = 61,
                      double xtol = 1e-6);
 
-}  // namespace jamflow::study
+}  // namespace jamflow
