@@ -1,15 +1,18 @@
-// HookeDashpot: the contact force law as a tiny evaluator (one pair, no loops).
+// HookeDashpot: the contact force law as a tiny evaluator (one pair, or W pairs at once; no loops).
 //   overlap    h = R_i + R_j − |r_ij|          (contact only for h > 0)
 //   normal     n = r_ij / |r_ij|,  r_ij = r_i − r_j
 //   normal relative velocity  v_n = n · (ṙ_i − ṙ_j)
 //   force on i F_ij = [k h − ζ v_n] n           (literal law; may be slightly attractive while opening)
 //   clipped:   F_ij = max(k h − ζ v_n, 0) n     (contact.clip_attractive = true)
-//   elastic energy U = k h² / 2, so k h = −dU/d|r_ij|·(−1) = dU/dh
-//   dissipation rate of the contact  ζ v_n²  (literal) or (ζ v_n)·v_n restricted to the unclipped part
+//   elastic part k h = dU/dh of the elastic energy U = k h² / 2; dashpot part f − k h
+//   dissipation rate of the contact  −(f − k h) v_n  (ζ v_n², or less where clipping cut the force)
 // The factor returned is f = F_ij · n (magnitude along n); F_ij = f n.
+// Every method is a template over the value type X: double (the reference path, the two-body tests) or
+// simd::Lane<S> (the force kernel's W pairs at once, simd.hpp), so the law is one text for both and the
+// kernel, the reference and the measures cannot disagree about it.
 #pragma once
 
-#include <algorithm>
+#include "jamflow/simd.hpp"
 
 namespace jamflow {
 
@@ -18,14 +21,25 @@ struct HookeDashpot {
   double zeta = 2.0;
   bool clip_attractive = false;
 
-  // f = k h − ζ v_n (or clipped); h > 0 is the caller's precondition.
-  double normalForce(double h, double vn) const {
-    const double f = k * h - zeta * vn;
-    return clip_attractive ? std::max(f, 0.0) : f;
+  // f = k h − ζ v_n (or clipped at 0); h > 0 is the caller's precondition.
+  template <class X>
+  X normalForce(X h, X vn) const {
+    const X f = elasticForce(h) - zeta * vn;
+    return clip_attractive ? simd::max(f, 0.0) : f;
   }
-  double elasticEnergy(double h) const { return 0.5 * k * h * h; }
-  // Dashpot part of f (the part that is not k h), after any clipping.
-  double dashpotForce(double h, double vn) const { return normalForce(h, vn) - k * h; }
+  template <class X>
+  X elasticForce(X h) const {
+    return k * h;
+  }
+  // The dashpot part of a force f = normalForce(h, v_n): what is not elastic, after any clipping.
+  template <class X>
+  X dashpotPart(X f, X h) const {
+    return f - elasticForce(h);
+  }
+  template <class X>
+  X elasticEnergy(X h) const {
+    return 0.5 * (k * (h * h));
+  }
 };
 
 }  // namespace jamflow

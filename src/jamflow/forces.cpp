@@ -1,5 +1,6 @@
 // Force loop: one branch-free kernel templated on whether contact measures are accumulated (off on
-// ordinary steps) and whether the closing half kick is fused in; plus the O(N²) reference.
+// ordinary steps) and whether the closing half kick is fused in; plus the O(N²) reference. Both call the
+// contact law's evaluator (contact.hpp): the kernel on simd::Lane<S> values (W pairs), the reference on double.
 #include "jamflow/forces.hpp"
 
 #include <algorithm>
@@ -27,7 +28,7 @@ namespace {
 // Adds one contact's share (weight 1/2 for a full list) to the measures. f, f_dash along n.
 inline void accumulateMeasures(ContactMeasures& m, double dx, double dy, double dz, double nx, double ny, double nz,
                                double h, double f_dash, double vn, double weight, const HookeDashpot& law) {
-  const double fe = law.k * h * weight;
+  const double fe = law.elasticForce(h) * weight;
   const double fd = f_dash * weight;
   const double rn[6][2] = {{dx, nx}, {dy, ny}, {dz, nz}, {dx, ny}, {dx, nz}, {dy, nz}};
   for (int a = 0; a < 6; ++a) {
@@ -56,9 +57,8 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
   double* __restrict vx = p.vx.data();
   double* __restrict vy = p.vy.data();
   double* __restrict vz = p.vz.data();
-  const V k = S::set1(law.k), zeta = S::set1(law.zeta);
+  using L = simd::Lane<S>;  // the contact law and the pair arithmetic below are written with its operators
   const V zero = S::zero(), half = S::set1(0.5);
-  const bool clip = law.clip_attractive;
   const double kick = kick_dt / p.mass;
   const V kick_v = S::set1(kick);
   // How far the partners the kernel visits can be (the rebuild and re-partition rules, neighbor_list.hpp).
@@ -84,9 +84,7 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
     const auto [first_block, end_block] = WorkSplit::mine(split, nblocks);
     for (std::size_t b = first_block; b < end_block; ++b) {
       // Measure accumulators (per lane): 6 elastic, 6 dashpot, energy, dissipation, contacts, max overlap.
-      V acc[16];
-      if constexpr (Measure)
-        for (auto& a : acc) a = zero;
+      L acc[16] = {zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero};
       const std::size_t gend = std::min(ngroups, (b + 1) * kBlockGroups);
       for (std::size_t g = b * kBlockGroups; g < gend; ++g) {
         const std::size_t i0 = g * W;
@@ -101,64 +99,61 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
         const std::uint32_t* __restrict counts = list.laneNearCounts(g);
         const std::uint32_t* __restrict column = list.groupOffsets(g);
         const std::uint32_t depth = list.groupNearDepth(g);
-        V ax = zero, ay = zero, az = zero;
+        L ax = zero, ay = zero, az = zero;
         for (std::uint32_t kk = 0; kk < depth; ++kk, column += W) {
           const typename S::Records o = S::gather(P, column);
           V dx = S::sub(me.x, o.x), dy = S::sub(me.y, o.y), dz = S::sub(me.z, o.z);
           V dvx = S::sub(me.vx, o.vx);
-          const V dvy = S::sub(me.vy, o.vy), dvz = S::sub(me.vz, o.vz);
           if (image) box.minImageLanes<S>(dx, dy, dz, dvx, image);
-          const V r2 = S::add(S::add(S::mul(dx, dx), S::mul(dy, dy)), S::mul(dz, dz));
-          const V dist = Uniform ? contact : S::add(me.radius, o.radius);
+          const L rx = dx, ry = dy, rz = dz, vx_ij = dvx, vy_ij = S::sub(me.vy, o.vy), vz_ij = S::sub(me.vz, o.vz);
+          const L r2 = rx * rx + ry * ry + rz * rz;
+          const L dist = Uniform ? contact : S::add(me.radius, o.radius);
           const M touching =
-              S::both(S::lanesBelowCount(kk, counts), S::less(r2, Uniform ? contact_sq : S::mul(dist, dist)));
+              S::both(S::lanesBelowCount(kk, counts), S::less(r2.v, Uniform ? contact_sq : (dist * dist).v));
           if (!S::any(touching)) continue;
           // 1/r is zeroed in lanes that do not touch (padding lanes have r = 0), so the measures below are
           // finite and zero there; the force is masked again so that a non-finite neighbour (a blown-up state)
           // cannot spread into the forces of particles it does not touch.
-          const V inv_r = S::orZero(touching, S::rsqrt(r2));
-          const V r = S::mul(r2, inv_r);
-          const V h = S::sub(dist, r);
-          const V vn = S::mul(S::add(S::add(S::mul(dx, dvx), S::mul(dy, dvy)), S::mul(dz, dvz)), inv_r);
-          V f = S::sub(S::mul(k, h), S::mul(zeta, vn));
-          if (clip) f = S::max(f, zero);
-          const V scale = S::orZero(touching, S::mul(f, inv_r));  // F_ij = f n = (f / r) r_ij
-          ax = S::add(ax, S::mul(scale, dx));
-          ay = S::add(ay, S::mul(scale, dy));
-          az = S::add(az, S::mul(scale, dz));
+          const L inv_r = S::orZero(touching, S::rsqrt(r2.v));
+          const L h = dist - r2 * inv_r;
+          const L vn = (rx * vx_ij + ry * vy_ij + rz * vz_ij) * inv_r;
+          const L f = law.normalForce(h, vn);
+          const L scale = S::orZero(touching, (f * inv_r).v);  // F_ij = f n = (f / r) r_ij
+          ax += scale * rx;
+          ay += scale * ry;
+          az += scale * rz;
           if constexpr (Measure) {
             // Weight 1/2 per visit (each pair is visited from both sides).
-            const V w = S::orZero(touching, half);
-            const V fe = S::mul(S::mul(k, h), w);
-            const V fdash = S::sub(f, S::mul(k, h));
-            const V fd = S::mul(fdash, w);
-            const V nx = S::mul(dx, inv_r), ny = S::mul(dy, inv_r), nz = S::mul(dz, inv_r);
-            const V rn[6] = {S::mul(dx, nx), S::mul(dy, ny), S::mul(dz, nz),
-                             S::mul(dx, ny), S::mul(dx, nz), S::mul(dy, nz)};
+            const L w = S::orZero(touching, half);
+            const L fe = law.elasticForce(h) * w;
+            const L fdash = law.dashpotPart(f, h);
+            const L fd = fdash * w;
+            const L nx = rx * inv_r, ny = ry * inv_r, nz = rz * inv_r;
+            const L rn[6] = {rx * nx, ry * ny, rz * nz, rx * ny, rx * nz, ry * nz};
             for (int a = 0; a < 6; ++a) {
-              acc[a] = S::add(acc[a], S::mul(rn[a], fe));
-              acc[6 + a] = S::add(acc[6 + a], S::mul(rn[a], fd));
+              acc[a] += rn[a] * fe;
+              acc[6 + a] += rn[a] * fd;
             }
-            acc[12] = S::add(acc[12], S::mul(S::mul(half, S::mul(k, S::mul(h, h))), w));
-            acc[13] = S::sub(acc[13], S::mul(S::mul(fdash, vn), w));
-            acc[14] = S::add(acc[14], w);
-            acc[15] = S::max(acc[15], S::orZero(touching, h));
+            acc[12] += law.elasticEnergy(h) * w;
+            acc[13] -= fdash * vn * w;
+            acc[14] += w;
+            acc[15] = S::max(acc[15].v, S::orZero(touching, h.v));
           }
         }
         if (i0 + W <= n) {
-          S::storeu(fx + i0, ax);
-          S::storeu(fy + i0, ay);
-          S::storeu(fz + i0, az);
+          S::storeu(fx + i0, ax.v);
+          S::storeu(fy + i0, ay.v);
+          S::storeu(fz + i0, az.v);
           if constexpr (Kick) {
-            S::storeu(vx + i0, S::add(S::loadu(vx + i0), S::mul(kick_v, ax)));
-            S::storeu(vy + i0, S::add(S::loadu(vy + i0), S::mul(kick_v, ay)));
-            S::storeu(vz + i0, S::add(S::loadu(vz + i0), S::mul(kick_v, az)));
+            S::storeu(vx + i0, (S::loadu(vx + i0) + kick_v * ax).v);
+            S::storeu(vy + i0, (S::loadu(vy + i0) + kick_v * ay).v);
+            S::storeu(vz + i0, (S::loadu(vz + i0) + kick_v * az).v);
           }
         } else {  // the last, partial group
           alignas(64) double t[3][W];
-          S::storeu(t[0], ax);
-          S::storeu(t[1], ay);
-          S::storeu(t[2], az);
+          S::storeu(t[0], ax.v);
+          S::storeu(t[1], ay.v);
+          S::storeu(t[2], az.v);
           for (std::size_t i = i0; i < n; ++i) {
             fx[i] = t[0][i - i0];
             fy[i] = t[1][i - i0];
@@ -174,13 +169,13 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
       if constexpr (Measure) {
         ContactMeasures local;
         for (int a = 0; a < 6; ++a) {
-          local.elastic[a] = S::sum(acc[a]);
-          local.dashpot[a] = S::sum(acc[6 + a]);
+          local.elastic[a] = S::sum(acc[a].v);
+          local.dashpot[a] = S::sum(acc[6 + a].v);
         }
-        local.elastic_energy = S::sum(acc[12]);
-        local.dissipation = S::sum(acc[13]);
-        local.contacts = S::sum(acc[14]);
-        local.max_overlap = S::maxLane(acc[15]);
+        local.elastic_energy = S::sum(acc[12].v);
+        local.dissipation = S::sum(acc[13].v);
+        local.contacts = S::sum(acc[14].v);
+        local.max_overlap = S::maxLane(acc[15].v);
         measures[b] = local;
       }
     }
@@ -246,7 +241,7 @@ ContactMeasures referenceForces(const Particles& p, VelocityView v, const LeesEd
       fx[j] -= f * nx;
       fy[j] -= f * ny;
       fz[j] -= f * nz;
-      accumulateMeasures(m, dx, dy, dz, nx, ny, nz, h, law.dashpotForce(h, vn), vn, 1.0, law);
+      accumulateMeasures(m, dx, dy, dz, nx, ny, nz, h, law.dashpotPart(f, h), vn, 1.0, law);
     }
   }
   return m;

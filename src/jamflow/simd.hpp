@@ -284,5 +284,35 @@ using Lanes = Scalar;
 // Number of particles the kernel treats at once; the neighbour list groups its rows by it.
 inline constexpr unsigned kKernelLanes = Lanes::W;
 
+// A value on the lanes of S with arithmetic operators, so that formulas (a contact law, the kernel's
+// geometry) read as the physics, f = k*h - zeta*vn, and are the same text for double (the reference path,
+// the measures) and for W pairs at once. A double operand is broadcast to every lane. Each operator is the
+// single IEEE operation of S (no contraction), so a formula gives the bits of the same S:: calls in the
+// same order.
+template <class S>
+struct Lane {
+  typename S::V v;
+  Lane(typename S::V x) : v(x) {}  // NOLINT: implicit, so that S:: results mix freely
+  friend Lane operator+(Lane a, Lane b) { return S::add(a.v, b.v); }
+  friend Lane operator-(Lane a, Lane b) { return S::sub(a.v, b.v); }
+  friend Lane operator*(Lane a, Lane b) { return S::mul(a.v, b.v); }
+  friend Lane operator/(Lane a, Lane b) { return S::div(a.v, b.v); }
+  friend Lane operator+(double a, Lane b) { return S::add(S::set1(a), b.v); }
+  friend Lane operator-(double a, Lane b) { return S::sub(S::set1(a), b.v); }
+  friend Lane operator*(double a, Lane b) { return S::mul(S::set1(a), b.v); }
+  friend Lane operator+(Lane a, double b) { return S::add(a.v, S::set1(b)); }
+  friend Lane operator-(Lane a, double b) { return S::sub(a.v, S::set1(b)); }
+  friend Lane operator*(Lane a, double b) { return S::mul(a.v, S::set1(b)); }
+  Lane& operator+=(Lane b) { return *this = *this + b; }
+  Lane& operator-=(Lane b) { return *this = *this - b; }
+};
+// max and sqrt for both: max(a, b) is a > b ? a : b lane by lane (the hardware max, also for NaN).
+template <class S>
+Lane<S> max(Lane<S> a, double b) { return S::max(a.v, S::set1(b)); }
+template <class S>
+Lane<S> sqrt(Lane<S> a) { return S::sqrt(a.v); }
+inline double max(double a, double b) { return a > b ? a : b; }
+inline double sqrt(double a) { return __builtin_sqrt(a); }
+
 }  // namespace simd
 }  // namespace jamflow

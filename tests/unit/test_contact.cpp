@@ -1,13 +1,17 @@
-// HookeDashpot: f = k h − ζ v_n (literal or clipped), elastic energy k h²/2 with f_el = dU/dh, and one pair
-// evaluated through both force paths, including a pair that touches through the Lees–Edwards boundary.
+// HookeDashpot: f = k h − ζ v_n (literal or clipped), elastic energy k h²/2 with f_el = dU/dh, the same bits on
+// the kernel's lanes as on double, and one pair evaluated through both force paths, including a pair that
+// touches through the Lees–Edwards boundary.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <random>
 #include <vector>
 
 #include "jamflow/contact.hpp"
 #include "jamflow/forces.hpp"
 #include "jamflow/neighbor_list.hpp"
+#include "jamflow/simd.hpp"
 #include "test_util.hpp"
 
 namespace jamflow {
@@ -32,16 +36,54 @@ TEST(HookeDashpot, LiteralLawMayBeAttractiveClippedLawNot) {
   const HookeDashpot clipped{1.0, 2.0, true};
   // Approaching (v_n < 0): repulsive dashpot adds to the spring.
   EXPECT_DOUBLE_EQ(literal.normalForce(0.01, -0.1), 0.01 + 0.2);
-  EXPECT_DOUBLE_EQ(literal.dashpotForce(0.01, -0.1), 0.2);
+  EXPECT_DOUBLE_EQ(literal.dashpotPart(literal.normalForce(0.01, -0.1), 0.01), 0.2);
   // Opening fast (v_n > k h / ζ): literal force is attractive.
   EXPECT_DOUBLE_EQ(literal.normalForce(0.01, 0.1), 0.01 - 0.2);
   EXPECT_LT(literal.normalForce(0.01, 0.1), 0.0);
-  EXPECT_DOUBLE_EQ(literal.dashpotForce(0.01, 0.1), -0.2);
+  EXPECT_DOUBLE_EQ(literal.dashpotPart(literal.normalForce(0.01, 0.1), 0.01), -0.2);
   EXPECT_EQ(clipped.normalForce(0.01, 0.1), 0.0);
-  EXPECT_DOUBLE_EQ(clipped.dashpotForce(0.01, 0.1), -0.01);  // only the part that cancels the spring
+  EXPECT_DOUBLE_EQ(clipped.dashpotPart(clipped.normalForce(0.01, 0.1), 0.01), -0.01);  // only the part that cancels the spring
   // Opening slowly: both equal.
   EXPECT_DOUBLE_EQ(clipped.normalForce(0.01, 0.001), 0.01 - 0.002);
   EXPECT_DOUBLE_EQ(literal.normalForce(0.01, 0.001), clipped.normalForce(0.01, 0.001));
+}
+
+// The law is one text for double and for the kernel's lanes: on simd::Lane<simd::Lanes> it gives, lane by
+// lane, the bits it gives on double (also where clipping acts and for NaN input), for every method.
+TEST(HookeDashpot, LanesGiveTheBitsOfDouble) {
+  using S = simd::Lanes;
+  using L = simd::Lane<S>;
+  constexpr unsigned W = S::W;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (const HookeDashpot law : {HookeDashpot{1.0, 2.0, false}, HookeDashpot{0.7, 1.3, true}}) {
+    for (int rep = 0; rep < 200; ++rep) {
+      alignas(64) double h[W], vn[W];
+      for (unsigned l = 0; l < W; ++l) {
+        h[l] = 0.05 * std::fabs(u(rng));
+        vn[l] = 0.1 * u(rng);
+      }
+      if (rep == 0) vn[0] = std::numeric_limits<double>::quiet_NaN();
+      const L hl = S::loadu(h), vl = S::loadu(vn);
+      const L f = law.normalForce(hl, vl);
+      alignas(64) double out[4][W];
+      S::storeu(out[0], f.v);
+      S::storeu(out[1], law.elasticForce(hl).v);
+      S::storeu(out[2], law.dashpotPart(f, hl).v);
+      S::storeu(out[3], law.elasticEnergy(hl).v);
+      for (unsigned l = 0; l < W; ++l) {
+        const double fd = law.normalForce(h[l], vn[l]);
+        const double want[4] = {fd, law.elasticForce(h[l]), law.dashpotPart(fd, h[l]), law.elasticEnergy(h[l])};
+        for (int m = 0; m < 4; ++m) {
+          if (std::isnan(want[m])) {
+            EXPECT_TRUE(std::isnan(out[m][l])) << "method " << m;
+          } else {
+            EXPECT_EQ(out[m][l], want[m]) << "method " << m << " lane " << l << " clip " << law.clip_attractive;
+          }
+        }
+      }
+    }
+  }
 }
 
 // One touching pair, evaluated by the reference and the fast path, against a hand computation.
