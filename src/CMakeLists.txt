@@ -1,8 +1,9 @@
 # The library in layers (ARCHITECTURE.md), each a target that links only the layers below it, so that an
 # include that reaches upwards fails to link:
-#   jamflow_base      config (toml++ private), files, number formatting, statistics, minimisers, thread model
+#   jamflow_base      config (toml++ private), files (zlib CRC-32 private), number formatting, statistics,
+#                     minimisers, thread model
 #   jamflow_engine    particles, box, contact law, neighbour list, forces, System, thermo observables
-#   jamflow_io        checkpoint (zlib CRC private), H5MD trajectory (HDF5 private)
+#   jamflow_io        checkpoint, H5MD trajectory (HDF5 private)
 #   jamflow_analysis  analysis/: correlators, H(r), S_m(k), order parameters, pictures (zlib private), analyze
 #   jamflow_driver    run.cpp: one run (the step loop and its outputs)
 #   jamflow_study     study/: many runs, their analysis and fits
@@ -19,7 +20,7 @@ add_library(jamflow_base STATIC
   jamflow/thread_model.cpp
 )
 target_include_directories(jamflow_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(jamflow_base PUBLIC fmt::fmt PRIVATE PkgConfig::TOMLPP jamflow_warnings)
+target_link_libraries(jamflow_base PUBLIC fmt::fmt PRIVATE PkgConfig::TOMLPP ZLIB::ZLIB jamflow_warnings)
 
 add_library(jamflow_engine STATIC
   jamflow/particles.cpp
@@ -36,7 +37,7 @@ add_library(jamflow_io STATIC
   jamflow/trajectory.cpp
 )
 target_include_directories(jamflow_io SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
-target_link_libraries(jamflow_io PUBLIC jamflow_engine PRIVATE ${HDF5_C_LIBRARIES} ZLIB::ZLIB jamflow_warnings)
+target_link_libraries(jamflow_io PUBLIC jamflow_engine PRIVATE ${HDF5_C_LIBRARIES} jamflow_warnings)
 
 add_library(jamflow_analysis STATIC ${JAMFLOW_ANALYSIS_SOURCES})
 target_link_libraries(jamflow_analysis PUBLIC jamflow_io PRIVATE ZLIB::ZLIB jamflow_warnings)

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <stdexcept>
 #include <limits>
 #include <functional>
 #include <utility>
@@ -228,7 +229,18 @@ void writePayload(Writer& w, System& sys, const RunState& run) {
   w.pod(run.thermo_bytes);
   w.pod(run.frames);
   w.pod(run.wall_seconds);
-  w.vec(run.analysis);
+  if (run.stream_analysis) {  // the layout of w.vec: the count, then the values
+    w.pod(static_cast<std::uint64_t>(run.stream_analysis_size));
+    std::size_t streamed = 0;
+    run.stream_analysis([&](const double* d, std::size_t count) {
+      w.bytes(reinterpret_cast<const char*>(d), count * sizeof(double));
+      streamed += count;
+    });
+    if (streamed != run.stream_analysis_size)
+      throw std::logic_error("jamflow internal error: the analysis state changed size while it was written");
+  } else {
+    w.vec(run.analysis);
+  }
   w.pod(static_cast<std::uint64_t>(run.thermo_without_order ? 1 : 0));
 }
 

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -26,6 +27,10 @@ struct RunState {
   std::uint64_t frames = 0;             // trajectory frames written
   double wall_seconds = 0.0;
   std::vector<double> analysis;         // opaque state of on-the-fly analysis
+  // Writing only: when set, the analysis block (stream_analysis_size values) is streamed from the live state
+  // through this instead of being copied into `analysis` first (the same bytes).
+  std::function<void(const std::function<void(const double*, std::size_t)>& sink)> stream_analysis;
+  std::size_t stream_analysis_size = 0;
   bool thermo_without_order = false;    // thermo.csv was begun without the q6, layering columns (format ≤ 2)
 };
 

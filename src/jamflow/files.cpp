@@ -121,7 +121,9 @@ void AppendFile::close() {
 }
 
 std::uint32_t crc32(const void* data, std::size_t n, std::uint32_t crc) {
-  // zlib's CRC-32 (same polynomial and convention as the bytewise table, several times faster).
+  // zlib's CRC-32 (same polynomial and convention as the bytewise table, several times faster). Nothing to
+  // add for n = 0: zlib would take the null data() of an empty vector as a request for the initial value 0.
+  if (n == 0) return crc;
   return static_cast<std::uint32_t>(::crc32_z(crc, static_cast<const Bytef*>(data), n));
 }
 

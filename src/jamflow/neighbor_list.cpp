@@ -156,6 +156,13 @@ void NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool 
   const double mean_neighbors =
       4.0 / 3.0 * M_PI * r_list * r_list * r_list * static_cast<double>(n) / (box.length() * box.length() * box.length());
   slabs_.resize(static_cast<std::size_t>(std::max(1, omp_get_max_threads())));
+  // A restored list sits whole in slab 0, every page touched; refilled in place, the part beyond thread 0's
+  // share would stay resident beside the other threads' new slabs (+50 MB at N = 1e6). The fill reads only
+  // the cells, so the old list is dropped first.
+  if (slabs_restored_) {
+    for (auto& slab : slabs_) std::vector<std::uint32_t>().swap(slab);
+    slabs_restored_ = false;
+  }
   constexpr std::size_t kRow = kMaxNeighbors + 2 * S::W;  // compressIndices may write W past the cap
 
 #pragma omp parallel reduction(max : most)
@@ -283,6 +290,7 @@ void NeighborList::restore(double build_strain, std::uint64_t builds, const std:
   for (std::size_t g = 0; g < group_depth_.size(); ++g)
     total += std::size_t{groupDepthOf(lane_count_.data() + g * kLanes)} * kLanes;
   slabs_[0].resize(total);
+  slabs_restored_ = true;
   std::vector<std::uint32_t> rows(std::size_t{kLanes} * stride);
   std::size_t used = 0;
   for (std::size_t g = 0; g < group_depth_.size(); ++g) {

@@ -156,6 +156,7 @@ class NeighborList {
   std::vector<double> scratch_real_;
   std::vector<std::int64_t> scratch_id_;
   std::vector<std::vector<std::uint32_t>> slabs_;  // one per thread of the last fill
+  bool slabs_restored_ = false;  // slab 0 holds a whole restored list (touched): freed at the next build
   std::vector<std::uint16_t> group_slab_;          // which slab holds group g
   std::vector<std::size_t> group_start_;           // where in it
   std::vector<std::uint32_t*> group_columns_;

@@ -51,13 +51,17 @@ class RunDirectory {
 void writeCheckpoint(const RunDirectory& d, System& sys, RunState& state, AppendFile& thermo,
                      const OnTheFlyAnalysis& analysis, double wall) {
   thermo.sync();
-  state.analysis = analysis.saveState();
+  state.stream_analysis_size = analysis.stateSize();
+  state.stream_analysis = [&analysis](const std::function<void(const double*, std::size_t)>& sink) {
+    analysis.streamState(sink);
+  };
   state.thermo_bytes = thermo.size();
   state.wall_seconds = wall;
   const std::string cur = d.path("checkpoint.bin");
   // The previous checkpoint stays readable (as checkpoint.prev.bin) until the new one is complete.
   if (fileExists(cur)) replaceFile(cur, d.path("checkpoint.prev.bin"));
   writeCheckpointFile(cur, sys, state);
+  state.stream_analysis = nullptr;
 }
 
 // Finds the newest readable checkpoint of a run directory (validated by streaming it); returns its config.
@@ -226,7 +230,10 @@ int runCommand(const RunOptions& opts) {
   const double run_rate_dt = cfg.rate * cfg.dt;
 
   OnTheFlyAnalysis analysis(cfg, sys);
-  if (opts.resume) analysis.loadState(state.analysis);
+  if (opts.resume) {
+    analysis.loadState(state.analysis);
+    std::vector<double>().swap(state.analysis);  // loaded: the analysis holds it now
+  }
 
   AppendFile thermo;
   thermo.open(dir.path("thermo.csv"), opts.resume ? state.thermo_bytes : 0);

@@ -173,6 +173,29 @@ TEST(OnTheFly, StateRoundTripIsExact) {
   EXPECT_THROW(c.loadState(bad), InputError);
 }
 
+// The checkpoint streams the state (streamState, stateSize) instead of copying it (saveState): the same values.
+TEST(OnTheFly, StreamedStateEqualsTheSavedOne) {
+  const Config cfg = smallConfig();
+  System sys = makeSystem(cfg);
+  OnTheFlyAnalysis a(cfg, sys);
+  for (int s = 0; s < 120; ++s) {
+    sys.step(false);
+    a.sample(sys, true);
+    if (s % 40 == 39) a.snapshot(sys, true);
+  }
+  const std::vector<double> saved = a.saveState();
+  std::vector<double> streamed;
+  std::size_t calls = 0;
+  a.streamState([&](const double* d, std::size_t count) {
+    streamed.insert(streamed.end(), d, d + count);
+    ++calls;
+  });
+  EXPECT_EQ(a.stateSize(), saved.size());
+  ASSERT_EQ(streamed.size(), saved.size());
+  EXPECT_EQ(std::memcmp(streamed.data(), saved.data(), saved.size() * sizeof(double)), 0);
+  EXPECT_LT(calls, saved.size() / 4) << "whole arrays go to the sink at once";
+}
+
 TEST(OnTheFly, WarmupSamplesAreIgnoredAndFilesWritten) {
   const Config cfg = smallConfig();
   System sys = makeSystem(cfg);

@@ -8,15 +8,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "jamflow/checkpoint.hpp"
+#include "jamflow/files.hpp"
 #include "jamflow/config.hpp"
 #include "jamflow/errors.hpp"
 #include "jamflow/system.hpp"
@@ -152,6 +155,46 @@ TEST_P(CheckpointRoundTrip, BitForBitAndContinuesIdentically) {
 INSTANTIATE_TEST_SUITE_P(Driving, CheckpointRoundTrip, ::testing::Values("boundary", "sllod"),
                          [](const ::testing::TestParamInfo<const char*>& pinfo) { return std::string(pinfo.param); });
 
+// Empty blocks (an analysis switched off, or the empty parts of a streamed analysis state) add nothing to the
+// CRC: zlib would take the null data() of an empty vector as "return the initial value" and reset it. The
+// streamed analysis block gives the bytes of the copied one.
+TEST(Checkpoint, EmptyAndStreamedBlocksKeepTheChecksum) {
+  EXPECT_EQ(crc32(nullptr, 0, 0x1234abcdu), 0x1234abcdu);
+  const Config cfg = smallConfig("boundary");
+  System sys(cfg);
+  sys.initialiseRandom(3, true);
+  RunState copied = sampleRunState(cfg);
+  copied.analysis = {1.0, 2.0, 3.0, 4.0};
+  RunState streamed = copied;
+  streamed.analysis.clear();
+  streamed.stream_analysis_size = 4;
+  streamed.stream_analysis = [](const std::function<void(const double*, std::size_t)>& sink) {
+    const std::vector<double> empty, a = {1.0, 2.0}, b = {3.0, 4.0};
+    sink(empty.data(), 0);
+    sink(a.data(), 2);
+    sink(empty.data(), 0);
+    sink(b.data(), 2);
+  };
+  RunState none = copied;
+  none.analysis.clear();
+  const std::string dir = ::testing::TempDir();
+  const std::string pc = dir + "/ckpt_copied.bin", ps = dir + "/ckpt_streamed.bin", pn = dir + "/ckpt_none.bin";
+  writeCheckpointFile(pc, sys, copied);
+  writeCheckpointFile(ps, sys, streamed);
+  writeCheckpointFile(pn, sys, none);
+  auto slurp = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(slurp(ps), slurp(pc)) << "streamed and copied analysis blocks give the same file";
+  for (const std::string& path : {pc, pn}) {
+    System back(cfg);
+    RunState run;
+    EXPECT_NO_THROW(deserializeCheckpoint(slurp(path), path, back, run)) << path;
+  }
+  for (const std::string& path : {pc, ps, pn}) std::remove(path.c_str());
+}
+
 TEST(Checkpoint, DamagedFilesAreRefused) {
   const Config cfg = smallConfig();
   System a(cfg);
@@ -212,7 +255,7 @@ TEST(Checkpoint, Format2ThermoSamplesAreWidened) {
   const std::uint32_t version = 2;
   const std::uint64_t size = payload.size();
   const auto crc = static_cast<std::uint32_t>(
-      crc32(0L, reinterpret_cast<const Bytef*>(payload.data()), static_cast<uInt>(payload.size())));
+      ::crc32(0L, reinterpret_cast<const Bytef*>(payload.data()), static_cast<uInt>(payload.size())));
   std::memcpy(v2.data() + 8, &version, 4);
   std::memcpy(v2.data() + 16, &size, 8);
   std::memcpy(v2.data() + 24, &crc, 4);

@@ -323,10 +323,8 @@ void OnTheFlyAnalysis::snapshot(const System& sys, bool measuring) {
   a.snapshot_calls += 1;
 }
 
-std::vector<double> OnTheFlyAnalysis::saveState(bool format3) const {
+void OnTheFlyAnalysis::writeState(StateWriter& w, bool format3) const {
   const Impl& a = *impl_;
-  if (!a.enabled) return {};
-  StateWriter w;
   w.u64(format3 ? kStateMagicV3 : kStateMagic);
   w.u64(a.n);
   w.u64(a.K);
@@ -354,6 +352,29 @@ std::vector<double> OnTheFlyAnalysis::saveState(bool format3) const {
   saveSlab(w, a.last);
   for (double v : {a.sample_seconds, a.sample_cpu_seconds, a.sample_calls, a.snapshot_seconds, a.snapshot_calls})
     w.num(v);
+}
+
+std::size_t OnTheFlyAnalysis::stateSize() const {
+  if (!impl_->enabled) return 0;
+  StateWriter count(true);
+  writeState(count, false);
+  return count.size();
+}
+
+void OnTheFlyAnalysis::streamState(const std::function<void(const double*, std::size_t)>& sink) const {
+  if (!impl_->enabled) return;
+  StateWriter w(sink);
+  writeState(w, false);
+  w.flush();
+}
+
+std::vector<double> OnTheFlyAnalysis::saveState(bool format3) const {
+  if (!impl_->enabled) return {};
+  StateWriter count(true);
+  writeState(count, format3);
+  StateWriter w;
+  w.out.reserve(count.size());
+  writeState(w, format3);
   return std::move(w.out);
 }
 

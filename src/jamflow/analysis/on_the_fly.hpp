@@ -9,6 +9,8 @@
 //     without braces, e.g. "\"tau\": {\"mean\": 1.0, \"err\": null},\n  \"D\": {...}" (empty string: none).
 #pragma once
 
+#include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -16,6 +18,9 @@
 #include "jamflow/system.hpp"
 
 namespace jamflow {
+namespace analysis {
+class StateWriter;
+}
 
 class OnTheFlyAnalysis {
  public:
@@ -31,6 +36,9 @@ class OnTheFlyAnalysis {
   // format3: the layout of the previous format (H(r) without S_m(k) and order parameters), for the test that
   // such checkpoints still resume.
   std::vector<double> saveState(bool format3 = false) const;
+  // The same values as saveState(), counted, or handed to `sink` in order without a copy (the checkpoint).
+  std::size_t stateSize() const;
+  void streamState(const std::function<void(const double*, std::size_t)>& sink) const;
   void loadState(const std::vector<double>& state);
   void writeResults(const std::string& dir) const;
   std::string summaryJson() const;
@@ -40,6 +48,7 @@ class OnTheFlyAnalysis {
  private:
   struct Impl;
   Impl* impl_;
+  void writeState(analysis::StateWriter& w, bool format3) const;
 };
 
 }  // namespace jamflow

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -13,16 +14,29 @@ namespace jamflow::analysis {
 
 class StateWriter {
  public:
-  void num(double v) { out.push_back(v); }
+  // counting_only: measure the size only (a first pass, so that the real one can reserve it exactly: grown by
+  // doubling, a state of tens of MB would pass through twice its size). A sink: every value goes there, in
+  // order, instead of into `out` (the checkpoint streams the state without a copy).
+  using Sink = std::function<void(const double*, std::size_t)>;
+  explicit StateWriter(bool counting_only = false) : counting_(counting_only) {}
+  explicit StateWriter(Sink sink) : sink_(std::move(sink)) {}
+  void num(double v) { put(v); }
   void u64(std::uint64_t v) {
     double d;
     std::memcpy(&d, &v, sizeof d);
-    out.push_back(d);
+    put(d);
   }
   void i64(std::int64_t v) { u64(static_cast<std::uint64_t>(v)); }
   void vec(const std::vector<double>& v) {
     u64(v.size());
-    out.insert(out.end(), v.begin(), v.end());
+    if (counting_)
+      counted_ += v.size();
+    else if (sink_) {
+      flush();
+      sink_(v.data(), v.size());
+    } else {
+      out.insert(out.end(), v.begin(), v.end());
+    }
   }
   void vec(const std::vector<std::int64_t>& v) {
     u64(v.size());
@@ -34,10 +48,32 @@ class StateWriter {
       float pair[2] = {v[i], i + 1 < v.size() ? v[i + 1] : 0.0f};
       double d;
       std::memcpy(&d, pair, sizeof d);
+      put(d);
+    }
+  }
+  std::size_t size() const { return counting_ ? counted_ : out.size(); }
+  // Hands the values still buffered to the sink (call once at the end).
+  void flush() {
+    if (sink_ && !buffer_.empty()) sink_(buffer_.data(), buffer_.size());
+    buffer_.clear();
+  }
+  std::vector<double> out;
+
+ private:
+  void put(double d) {
+    if (counting_)
+      ++counted_;
+    else if (sink_) {
+      buffer_.push_back(d);  // single values in batches: the sink may checksum and write each call
+      if (buffer_.size() == 4096) flush();
+    } else {
       out.push_back(d);
     }
   }
-  std::vector<double> out;
+  bool counting_ = false;
+  Sink sink_;
+  std::vector<double> buffer_;
+  std::size_t counted_ = 0;
 };
 
 class StateReader {
