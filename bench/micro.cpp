@@ -72,7 +72,7 @@ void Forces_naive(benchmark::State& st) {
   Particles& p = sys.particles();
   const NeighborList& list = sys.neighborList();
   const LeesEdwardsBox& box = sys.box();
-  const HookeDashpot law = sys.law();
+  const HookeDashpot law{sys.law().k, sys.law().zeta, sys.law().clip_attractive};  // the naive loop: Hooke only
   for (auto _ : st) {
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < p.size(); ++i) {

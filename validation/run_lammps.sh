@@ -2,7 +2,7 @@
 # Independent LAMMPS reference for jamflow (sheared frictionless spheres).
 # usage: validation/run_lammps.sh -N 4000 --phi 0.639 --rate 1e-2 --dt 0.02 \
 #            --warmup 2 --strain 4 --np 2 --seed 1 [--every 0.01] [--relax-steps 4000] [--msd]
-#            [--write-restart FILE | --from-restart FILE] -o OUTDIR
+#            [--law hooke|hertz] [--write-restart FILE | --from-restart FILE] -o OUTDIR
 # Writes OUTDIR/log.lammps, OUTDIR/screen.txt and OUTDIR/summary.json.
 # --msd: also OUTDIR/msd.txt and D_y, D_z in summary.json (validation/lammps_diffusion.py).
 # --write-restart: a restart file of the state after the warm-up; --from-restart: continue from one (no
@@ -10,7 +10,7 @@
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 RELAX=4000; N=4000; PHI=0.639; RATE=1e-2; DT=0.02; WARMUP=2; STRAIN=4; NP=2; SEED=1; EVERY=0.01; OUT=""; MSD=0
-RESTART_FILE=none; SAVE_RESTART=0; FROM_RESTART=0
+RESTART_FILE=none; SAVE_RESTART=0; FROM_RESTART=0; LAW=hooke
 LMP="${LMP:-lmp}"; PY="${PYTHON:-/usr/bin/python3}"
 usage() { sed -n '2,10p' "$0"; exit 1; }
 while [ $# -gt 0 ]; do
@@ -26,6 +26,7 @@ while [ $# -gt 0 ]; do
     --every) EVERY="$2"; shift 2;;
     --relax-steps) RELAX="$2"; shift 2;;
     --msd) MSD=1; shift;;
+    --law) LAW="$2"; shift 2;;
     --write-restart) RESTART_FILE="$(realpath -m "$2")"; SAVE_RESTART=1; shift 2;;
     --from-restart) RESTART_FILE="$(realpath -m "$2")"; FROM_RESTART=1; shift 2;;
     -o|--out) OUT="$2"; shift 2;;
@@ -51,7 +52,7 @@ t0=$(date +%s.%N)
     -var N "$N" -var phi "$PHI" -var rate "$RATE" -var dt "$DT" \
     -var warmup "$WARMUP" -var strain "$STRAIN" -var seed "$SEED" \
     -var thermo_every_strain "$EVERY" -var relax_steps "$RELAX" -var msd "$MSD" \
-    -var restart_file "$RESTART_FILE" -var save_restart "$SAVE_RESTART" -var from_restart "$FROM_RESTART" )
+    -var law "$LAW" -var restart_file "$RESTART_FILE" -var save_restart "$SAVE_RESTART" -var from_restart "$FROM_RESTART" )
 t1=$(date +%s.%N)
 WALL=$(echo "$t1 - $t0" | bc -l)
 

@@ -41,6 +41,8 @@ const std::vector<ConfigKey>& configTable() {
       {"system.seed", &Config::seed, "", "seed of the random start", Compare::Physics},
       {"system.dispersity", &Config::dispersity, "", "\"mono\" (d = 1) or \"bi\" (50:50, d = 1 and 1.4)",
        Compare::Physics},
+      {"contact.law", &Config::contact_law, "",
+       "\"hooke\": F = k h - zeta v_n, or \"hertz\": F = sqrt(h R_eff) (k h - zeta v_n)", Compare::Physics},
       {"contact.k", &Config::k, "force / length", "normal spring constant", Compare::Physics},
       {"contact.zeta", &Config::zeta, "force / velocity", "normal dashpot coefficient", Compare::Physics},
       {"contact.clip_attractive", &Config::clip_attractive, "", "clip the contact force at zero: max(k h - zeta v_n, 0)",
@@ -188,6 +190,8 @@ void Config::validate() const {
   if (!(phi > 0.0) || !(phi < 1.0)) fail(fmt::format("system.phi = {} must lie in (0, 1)", phi));
   if (dispersity != "mono" && dispersity != "bi")
     fail(fmt::format("system.dispersity = \"{}\" is unknown: allowed \"mono\" or \"bi\"", dispersity));
+  if (contact_law != "hooke" && contact_law != "hertz")
+    fail(fmt::format("contact.law = \"{}\" is unknown: allowed \"hooke\" or \"hertz\"", contact_law));
   if (!(k > 0.0)) fail(fmt::format("contact.k = {} must be > 0", k));
   if (!(zeta >= 0.0)) fail(fmt::format("contact.zeta = {} must be >= 0", zeta));
   if (!(rate >= 0.0)) fail(fmt::format("shear.rate = {} must be >= 0 (the flow is along +x)", rate));

@@ -23,6 +23,7 @@ struct Config {
   std::int64_t seed = 1;
   std::string dispersity = "mono";
   // contact
+  std::string contact_law = "hooke";
   double k = 1.0;
   double zeta = 2.0;
   bool clip_attractive = false;

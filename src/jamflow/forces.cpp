@@ -26,16 +26,17 @@ ContactMeasures& ContactMeasures::operator+=(const ContactMeasures& o) {
 namespace {
 
 // Adds one contact's share (weight 1/2 for a full list) to the measures. f, f_dash along n.
-inline void accumulateMeasures(ContactMeasures& m, double dx, double dy, double dz, double nx, double ny, double nz,
-                               double h, double f_dash, double vn, double weight, const HookeDashpot& law) {
-  const double fe = law.elasticForce(h) * weight;
+template <class Law>
+void accumulateMeasures(ContactMeasures& m, double dx, double dy, double dz, double nx, double ny, double nz,
+                        double h, double r_eff, double f_dash, double vn, double weight, const Law& law) {
+  const double fe = law.elasticForce(h, r_eff) * weight;
   const double fd = f_dash * weight;
   const double rn[6][2] = {{dx, nx}, {dy, ny}, {dz, nz}, {dx, ny}, {dx, nz}, {dy, nz}};
   for (int a = 0; a < 6; ++a) {
     m.elastic[a] += rn[a][0] * rn[a][1] * fe;
     m.dashpot[a] += rn[a][0] * rn[a][1] * fd;
   }
-  m.elastic_energy += law.elasticEnergy(h) * weight;
+  m.elastic_energy += law.elasticEnergy(h, r_eff) * weight;
   m.dissipation += -f_dash * vn * weight;
   m.contacts += weight;
   m.max_overlap = std::max(m.max_overlap, h);
@@ -44,9 +45,9 @@ inline void accumulateMeasures(ContactMeasures& m, double dx, double dy, double 
 
 // One kernel for every lane type S (simd.hpp): W particles i per vector, one neighbour column per iteration.
 // Each lane sums its own particle's pair forces in list order, so results do not depend on the thread count.
-template <class S, bool Measure, bool Kick, bool Uniform>
+template <class S, class Law, bool Measure, bool Kick, bool Uniform>
 ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, Particles& p, const NeighborList& list,
-                            const LeesEdwardsBox& box, const HookeDashpot& law, double kick_dt, WorkSplit* split) {
+                            const LeesEdwardsBox& box, const Law& law, double kick_dt, WorkSplit* split) {
   using V = typename S::V;
   using M = typename S::M;
   constexpr unsigned W = S::W;
@@ -67,6 +68,7 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
   // R_i + R_j is one constant (the same bits as the sum) and the partners' radii are not read.
   const V contact = S::set1(list.uniformContactDistance());
   const V contact_sq = S::mul(contact, contact);
+  const V uniform_r_eff = S::set1(0.25 * list.uniformContactDistance());  // R/2 for R_i = R_j = R
 
   // Reductions in fixed blocks of particles, so the measures too are independent of the thread count; each
   // thread takes a contiguous range of blocks (its share of the split, timed for the next re-balance).
@@ -117,7 +119,9 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
           const L inv_r = S::orZero(touching, S::rsqrt(r2.v));
           const L h = dist - r2 * inv_r;
           const L vn = (rx * vx_ij + ry * vy_ij + rz * vz_ij) * inv_r;
-          const L f = law.normalForce(h, vn);
+          L r_eff = zero;  // R_i R_j / (R_i + R_j), for the laws that use it
+          if constexpr (Law::kNeedsEffectiveRadius) r_eff = Uniform ? L(uniform_r_eff) : L(me.radius) * o.radius / dist;
+          const L f = law.normalForce(h, vn, r_eff);
           const L scale = S::orZero(touching, (f * inv_r).v);  // F_ij = f n = (f / r) r_ij
           ax += scale * rx;
           ay += scale * ry;
@@ -125,8 +129,8 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
           if constexpr (Measure) {
             // Weight 1/2 per visit (each pair is visited from both sides).
             const L w = S::orZero(touching, half);
-            const L fe = law.elasticForce(h) * w;
-            const L fdash = law.dashpotPart(f, h);
+            const L fe = law.elasticForce(h, r_eff) * w;
+            const L fdash = law.dashpotPart(f, h, r_eff);
             const L fd = fdash * w;
             const L nx = rx * inv_r, ny = ry * inv_r, nz = rz * inv_r;
             const L rn[6] = {rx * nx, ry * ny, rz * nz, rx * ny, rx * nz, ry * nz};
@@ -134,7 +138,7 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
               acc[a] += rn[a] * fe;
               acc[6 + a] += rn[a] * fd;
             }
-            acc[12] += law.elasticEnergy(h) * w;
+            acc[12] += law.elasticEnergy(h, r_eff) * w;
             acc[13] -= fdash * vn * w;
             acc[14] += w;
             acc[15] = S::max(acc[15].v, S::orZero(touching, h.v));
@@ -190,13 +194,16 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
 }  // namespace
 
 ContactMeasures computeForcesPacked(const std::vector<KernelParticle>& packed, Particles& p, const NeighborList& list,
-                                    const LeesEdwardsBox& box, const HookeDashpot& law, bool measure,
+                                    const LeesEdwardsBox& box, const ContactLaw& contact_law, bool measure,
                                     double kick_dt, WorkSplit* split) {
   const std::size_t n = p.size();
   const double kick = kick_dt > 0.0 ? kick_dt : 0.0;
   auto run = [&](auto measure_tag, auto kick_tag, auto uniform_tag) {
-    return forceKernel<simd::Lanes, decltype(measure_tag)::value, decltype(kick_tag)::value,
-                       decltype(uniform_tag)::value>(packed.data(), n, p, list, box, law, kick, split);
+    return contact_law.visit([&](const auto& law) {
+      return forceKernel<simd::Lanes, std::decay_t<decltype(law)>, decltype(measure_tag)::value,
+                         decltype(kick_tag)::value, decltype(uniform_tag)::value>(packed.data(), n, p, list, box, law,
+                                                                                  kick, split);
+    });
   };
   auto by_uniform = [&](auto measure_tag, auto kick_tag) {
     return list.uniformContactDistance() > 0.0 ? run(measure_tag, kick_tag, std::true_type{})
@@ -209,15 +216,17 @@ ContactMeasures computeForcesPacked(const std::vector<KernelParticle>& packed, P
 }
 
 ContactMeasures computeForces(Particles& p, VelocityView v, const NeighborList& list, const LeesEdwardsBox& box,
-                              const HookeDashpot& law, bool measure) {
+                              const ContactLaw& law, bool measure) {
   std::vector<KernelParticle> packed(p.size());
   for (std::size_t i = 0; i < p.size(); ++i)
     packed[i] = {p.x[i], p.y[i], p.z[i], p.radius[i], v.vx[i], v.vy[i], v.vz[i], 0.0};
   return computeForcesPacked(packed, p, list, box, law, measure, 0.0, nullptr);
 }
 
-ContactMeasures referenceForces(const Particles& p, VelocityView v, const LeesEdwardsBox& box, const HookeDashpot& law,
-                                std::vector<double>& fx, std::vector<double>& fy, std::vector<double>& fz) {
+namespace {
+template <class Law>
+ContactMeasures referenceForcesWith(const Particles& p, VelocityView v, const LeesEdwardsBox& box, const Law& law,
+                                    std::vector<double>& fx, std::vector<double>& fy, std::vector<double>& fz) {
   const std::size_t n = p.size();
   fx.assign(n, 0.0);
   fy.assign(n, 0.0);
@@ -234,17 +243,26 @@ ContactMeasures referenceForces(const Particles& p, VelocityView v, const LeesEd
       const double nx = dx / r, ny = dy / r, nz = dz / r;
       const double h = dist - r;
       const double vn = nx * dvx + ny * (v.vy[i] - v.vy[j]) + nz * (v.vz[i] - v.vz[j]);
-      const double f = law.normalForce(h, vn);
+      const double r_eff = p.radius[i] * p.radius[j] / dist;
+      const double f = law.normalForce(h, vn, r_eff);
       fx[i] += f * nx;
       fy[i] += f * ny;
       fz[i] += f * nz;
       fx[j] -= f * nx;
       fy[j] -= f * ny;
       fz[j] -= f * nz;
-      accumulateMeasures(m, dx, dy, dz, nx, ny, nz, h, law.dashpotPart(f, h), vn, 1.0, law);
+      accumulateMeasures(m, dx, dy, dz, nx, ny, nz, h, r_eff, law.dashpotPart(f, h, r_eff), vn, 1.0, law);
     }
   }
   return m;
 }
+}  // namespace
+
+ContactMeasures referenceForces(const Particles& p, VelocityView v, const LeesEdwardsBox& box,
+                                const ContactLaw& contact_law, std::vector<double>& fx, std::vector<double>& fy,
+                                std::vector<double>& fz) {
+  return contact_law.visit([&](const auto& law) { return referenceForcesWith(p, v, box, law, fx, fy, fz); });
+}
+
 
 }  // namespace jamflow

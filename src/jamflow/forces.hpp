@@ -1,8 +1,10 @@
 // Pair forces over the neighbour list, and the obviously-correct O(N²) reference that checks them.
-//   F_i = Σ_j f_ij n_ij,  f_ij = HookeDashpot(h_ij, n_ij·ṙ_ij)    (ṙ_ij minimum-imaged by the box)
+//   F_i = Σ_j f_ij n_ij,  f_ij = law(h_ij, n_ij·ṙ_ij, R_eff)    (ṙ_ij minimum-imaged by the box; contact.hpp)
 // With Measure = true the same loop also accumulates, over contacts (each pair once):
-//   contact pressure tensor  Σ_{i<j} r_ij,α F_ij,β  split into elastic (k h n) and dashpot parts,
-//   elastic energy Σ k h²/2, dissipation rate Σ −f_dash v_n, contact count.
+//   contact pressure tensor  Σ_{i<j} r_ij,α F_ij,β  split into elastic and dashpot parts,
+//   elastic energy Σ U(h), dissipation rate Σ −f_dash v_n, contact count.
+// The kernel and the reference are templates over the law's evaluator type (ContactLaw::visit picks it once
+// per call).
 // The kernel reads a packed copy of the state (KernelParticle: position, radius, velocity in one 64-byte
 // line, so each neighbour costs one cache line), treats W = simd::kKernelLanes particles per vector (one
 // neighbour column of the list's sliced ELL per iteration, over each row's near prefix, which holds every
@@ -42,17 +44,17 @@ struct VelocityView {
 
 // Fast path. Writes p.fx, p.fy, p.fz. Returns measures only when `measure` is true.
 ContactMeasures computeForces(Particles& p, VelocityView v, const NeighborList& list, const LeesEdwardsBox& box,
-                              const HookeDashpot& law, bool measure);
+                              const ContactLaw& law, bool measure);
 
 // Fast path on a packed state, as the integrator uses it. Writes f*; with `kick_dt` > 0 also applies the
 // closing half kick v += kick_dt F / M to p.vx, p.vy, p.vz right after each particle's force is final.
 // With a split (units = forceBlocks(n)), threads take its shares of the blocks and add their times to it.
 ContactMeasures computeForcesPacked(const std::vector<KernelParticle>& packed, Particles& p, const NeighborList& list,
-                                    const LeesEdwardsBox& box, const HookeDashpot& law, bool measure, double kick_dt,
+                                    const LeesEdwardsBox& box, const ContactLaw& law, bool measure, double kick_dt,
                                     WorkSplit* split = nullptr);
 
 // Reference path: every pair i<j, minimum image, same law. Writes f* into the given arrays.
-ContactMeasures referenceForces(const Particles& p, VelocityView v, const LeesEdwardsBox& box, const HookeDashpot& law,
+ContactMeasures referenceForces(const Particles& p, VelocityView v, const LeesEdwardsBox& box, const ContactLaw& law,
                                 std::vector<double>& fx, std::vector<double>& fy, std::vector<double>& fz);
 
 }  // namespace jamflow

@@ -15,10 +15,11 @@
 #include <immintrin.h>
 #endif
 
-// GCC 12 reports its own AVX-512 unpack/shuffle intrinsics (their _mm512_undefined_pd pass-through operand)
-// as "may be used uninitialized" once inlined; the operand is never read (the mask is all ones).
+// GCC 12 reports its own AVX-512 unpack/shuffle/sqrt intrinsics (their _mm512_undefined_pd pass-through
+// operand) as "(may be) used uninitialized" once inlined; the operand is never read (the mask is all ones).
 #if defined(__GNUC__) && !defined(__clang__) && defined(__AVX512F__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
 
 namespace jamflow {
@@ -292,6 +293,7 @@ inline constexpr unsigned kKernelLanes = Lanes::W;
 template <class S>
 struct Lane {
   typename S::V v;
+  Lane() : v(S::zero()) {}
   Lane(typename S::V x) : v(x) {}  // NOLINT: implicit, so that S:: results mix freely
   friend Lane operator+(Lane a, Lane b) { return S::add(a.v, b.v); }
   friend Lane operator-(Lane a, Lane b) { return S::sub(a.v, b.v); }

@@ -24,7 +24,7 @@ System::System(const Config& cfg)
     : cfg_(cfg),
       box_(cfg.boxLength(), cfg.rate),
       list_(cfg.largeDiameter(), cfg.skin),
-      law_{cfg.k, cfg.zeta, cfg.clip_attractive},
+      law_{ContactLaw::kindNamed(cfg.contact_law), cfg.k, cfg.zeta, cfg.clip_attractive},
       dt_(cfg.dt) {
   sllod_ = cfg.driving == "sllod";
   p_.mass = cfg.mass;
@@ -68,7 +68,7 @@ void System::applyConfig(const Config& cfg) {
   box_.setStrain(strain);
   sllod_ = cfg.driving == "sllod";
   for (std::size_t i = 0; i < p_.size(); ++i) p_.vx[i] = fluct[i] + (sllod_ ? 0.0 : box_.streamingVelocityX(p_.y[i]));
-  law_ = HookeDashpot{cfg.k, cfg.zeta, cfg.clip_attractive};
+  law_ = ContactLaw{ContactLaw::kindNamed(cfg.contact_law), cfg.k, cfg.zeta, cfg.clip_attractive};
   dt_ = cfg.dt;
   if (cfg.skin != cfg_.skin) {
     list_ = NeighborList(cfg.largeDiameter(), cfg.skin);
@@ -80,7 +80,7 @@ void System::applyConfig(const Config& cfg) {
 // FIRE (Bitzek et al., PRL 97, 170201, 2006) on the elastic energy only, at zero strain, until the largest
 // force is below 1e-4 k d or 1000 iterations. At φ near jamming some residual overlap may remain.
 void System::relaxOverlaps(bool quiet) {
-  const HookeDashpot saved = law_;
+  const ContactLaw saved = law_;
   law_.zeta = 0.0;
   const double rate = box_.shearRate();
   box_ = LeesEdwardsBox(box_.length(), 0.0);

@@ -110,7 +110,7 @@ class System {
   const NeighborList& neighborList() const { return list_; }
   // Changes whenever the storage order may have changed (a spatial sort happens only at list builds).
   std::uint64_t storageOrderVersion() const { return list_.builds(); }
-  const HookeDashpot& law() const { return law_; }
+  const ContactLaw& law() const { return law_; }
   double dt() const { return dt_; }
   std::int64_t stepCount() const { return step_; }
   void setStepCount(std::int64_t s) { step_ = s; }
@@ -144,7 +144,7 @@ class System {
   Particles p_;
   LeesEdwardsBox box_;
   NeighborList list_;
-  HookeDashpot law_;
+  ContactLaw law_;
   double dt_ = 0.02;
   std::int64_t step_ = 0;
   bool sllod_ = false;

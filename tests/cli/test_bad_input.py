@@ -262,6 +262,11 @@ def _(ctx):
                 [r"shear\.driving", r"wobble", r"\"boundary\" or \"sllod\""])
 
 
+@case("unknown_contact_law")
+def _(ctx):
+    config_case(ctx, {**FAST, "contact.law": "jkr"}, [r"contact\.law", r"jkr", r"\"hooke\" or \"hertz\""])
+
+
 @case("unknown_dispersity")
 def _(ctx):
     config_case(ctx, {**FAST, "system.dispersity": "poly"}, [r"system\.dispersity", r"poly", r"\"mono\" or \"bi\""])

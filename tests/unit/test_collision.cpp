@@ -58,11 +58,12 @@ struct Trajectory {
 };
 
 // Left sphere id 0 at x = 5 − (1 − h0)/2, right id 1 at 5 + (1 − h0)/2, velocities ±u0/2.
-Trajectory simulate(double zeta, double dt, double u0, double h0, double t_end) {
+Trajectory simulate(double zeta, double dt, double u0, double h0, double t_end, const char* law = "hooke") {
   Config cfg;
   cfg.n = 2;
   cfg.phi = 2 * M_PI / 6 / (kL * kL * kL);
   cfg.rate = 0.0;
+  cfg.contact_law = law;
   cfg.zeta = zeta;
   cfg.dt = dt;
   System sys(cfg);
@@ -193,6 +194,67 @@ TEST(TwoBodyCollision, UnderdampedContactEndsWithExactExitVelocity) {
   }
 }
 
+
+// Hertz with viscoelastic damping, F = √(h R_eff) (k h − ζ v_n), R_eff = 1/4 for d = 1: the overlap obeys
+//   μ h'' = −√(h/4) (k h + ζ h'),  h(0) = 0, h'(0) = u0,
+// no closed form; the reference integrates it by classical RK4 at dt = 1e-5 up to the first return to h = 0
+// (crossing interpolated linearly). Unlike Hooke's, this law's restitution depends on the impact speed
+// (viscoelastic spheres, Brilliantov et al., PRE 53, 5382 (1996): e → 1 as u0 → 0), and the contact time grows
+// as the speed falls (u0^{−1/5} for the elastic part). Measured: u0 = 0.1: t_c 5.3197, e 0.701996; u0 = 0.02:
+// t_c 7.2469, e 0.772572; jamflow within 1e-6 (dt = 1e-3) and 1e-4 (dt = 0.02) of e.
+struct HertzReference {
+  double t_c, exit_velocity;
+};
+HertzReference hertzReference(double k, double zeta, double u0) {
+  const double mu = 0.5, R = 0.25;
+  auto acc = [&](double h, double v) { return h > 0 ? -std::sqrt(h * R) * (k * h + zeta * v) / mu : 0.0; };
+  double h = 0, v = u0, t = 0;
+  const double dt = 1e-5;
+  for (;;) {
+    const double k1h = v, k1v = acc(h, v);
+    const double k2h = v + 0.5 * dt * k1v, k2v = acc(h + 0.5 * dt * k1h, v + 0.5 * dt * k1v);
+    const double k3h = v + 0.5 * dt * k2v, k3v = acc(h + 0.5 * dt * k2h, v + 0.5 * dt * k2v);
+    const double k4h = v + dt * k3v, k4v = acc(h + dt * k3h, v + dt * k3v);
+    const double hn = h + dt / 6 * (k1h + 2 * k2h + 2 * k3h + k4h), vn = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    if (t > 0 && hn <= 0) {
+      const double frac = h / (h - hn);
+      return {t + frac * dt, v + frac * (vn - v)};
+    }
+    h = hn;
+    v = vn;
+    t += dt;
+  }
+}
+
+TEST(TwoBodyCollision, HertzContactTimeAndRestitution) {
+  const double zeta = 0.5;
+  double e_faster = 0;
+  for (double u0 : {0.1, 0.02}) {
+    const HertzReference ref = hertzReference(1.0, zeta, u0);
+    const double e_ref = -ref.exit_velocity / u0;
+    if (u0 == 0.02) {
+      EXPECT_GT(e_ref, e_faster + 0.05) << "slower impacts lose less (viscoelastic restitution)";
+    }
+    e_faster = e_ref;
+    for (double dt : {1e-3, 0.02}) {
+      const Trajectory tr = simulate(zeta, dt, u0, 0.0, ref.t_c + 2.0, "hertz");
+      std::size_t end = 0;
+      for (std::size_t k = 1; k < tr.h.size(); ++k)
+        if (tr.h[k] <= 0) {
+          end = k;
+          break;
+        }
+      ASSERT_GT(end, 0u) << "contact must end";
+      const double e = -tr.hdot.back() / u0;
+      std::printf("hertz u0=%g dt=%g: t_c %.5f (reference %.5f), restitution %.6f (reference %.6f)\n", u0, dt,
+                  tr.t[end], ref.t_c, e, e_ref);
+      EXPECT_NEAR(tr.t[end], ref.t_c, 2 * dt);
+      EXPECT_GE(tr.t[end], ref.t_c - 0.5 * dt);
+      EXPECT_NEAR(e, e_ref, 0.01 * dt);
+      EXPECT_EQ(tr.f.back(), 0.0);
+    }
+  }
+}
 
 // A deep contact under shear (h ≈ 0.29, closing and rotating with the flow, never opening over t = 2): the force is
 // smooth, so both drivings must be second order. Errors of the final positions and fluctuation velocities against

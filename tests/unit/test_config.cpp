@@ -74,7 +74,7 @@ TEST(Config, Defaults) {
   // Empty text parses to the defaults.
   const Config e = parseConfig("", "empty");
   EXPECT_EQ(e.toToml(), c.toToml());
-  EXPECT_EQ(configKeys().size(), 17u);
+  EXPECT_EQ(configKeys().size(), 18u);
   EXPECT_EQ(c.correlation_dt, 0.1);
   EXPECT_EQ(c.correlationEverySteps(), 5);
 }
@@ -160,7 +160,7 @@ TEST(Config, EveryKeyGoesThroughTheOneTable) {
   const std::set<std::string> free = {"run.strain", "output.checkpoint_every", "output.snapshot_every"};
   const std::map<std::string, std::string> changed = {
       {"system.n", "4000"},          {"system.phi", "0.6"},          {"system.seed", "7"},
-      {"system.dispersity", "bi"},   {"contact.k", "2"},             {"contact.zeta", "1"},
+      {"system.dispersity", "bi"},   {"contact.law", "hertz"},       {"contact.k", "2"},             {"contact.zeta", "1"},
       {"contact.clip_attractive", "true"}, {"shear.rate", "0.003"},  {"shear.driving", "sllod"},
       {"run.dt", "0.01"},            {"run.warmup_strain", "0.25"},  {"run.strain", "5"},
       {"run.skin", "0.3"},           {"output.thermo_every", "0.05"}, {"output.checkpoint_every", "0.125"},

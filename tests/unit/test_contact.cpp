@@ -3,6 +3,7 @@
 // touches through the Lees–Edwards boundary.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -50,37 +51,69 @@ TEST(HookeDashpot, LiteralLawMayBeAttractiveClippedLawNot) {
 
 // The law is one text for double and for the kernel's lanes: on simd::Lane<simd::Lanes> it gives, lane by
 // lane, the bits it gives on double (also where clipping acts and for NaN input), for every method.
-TEST(HookeDashpot, LanesGiveTheBitsOfDouble) {
+// exact: the same bits (Hooke: measured so, and thermo.csv is byte-identical to the inline kernel's);
+// otherwise within a few ulp.
+template <class Law>
+void expectLanesGiveTheBitsOfDouble(const Law& law, bool exact) {
   using S = simd::Lanes;
   using L = simd::Lane<S>;
   constexpr unsigned W = S::W;
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (const HookeDashpot law : {HookeDashpot{1.0, 2.0, false}, HookeDashpot{0.7, 1.3, true}}) {
-    for (int rep = 0; rep < 200; ++rep) {
-      alignas(64) double h[W], vn[W];
-      for (unsigned l = 0; l < W; ++l) {
-        h[l] = 0.05 * std::fabs(u(rng));
-        vn[l] = 0.1 * u(rng);
-      }
-      if (rep == 0) vn[0] = std::numeric_limits<double>::quiet_NaN();
-      const L hl = S::loadu(h), vl = S::loadu(vn);
-      const L f = law.normalForce(hl, vl);
-      alignas(64) double out[4][W];
-      S::storeu(out[0], f.v);
-      S::storeu(out[1], law.elasticForce(hl).v);
-      S::storeu(out[2], law.dashpotPart(f, hl).v);
-      S::storeu(out[3], law.elasticEnergy(hl).v);
-      for (unsigned l = 0; l < W; ++l) {
-        const double fd = law.normalForce(h[l], vn[l]);
-        const double want[4] = {fd, law.elasticForce(h[l]), law.dashpotPart(fd, h[l]), law.elasticEnergy(h[l])};
-        for (int m = 0; m < 4; ++m) {
-          if (std::isnan(want[m])) {
-            EXPECT_TRUE(std::isnan(out[m][l])) << "method " << m;
-          } else {
-            EXPECT_EQ(out[m][l], want[m]) << "method " << m << " lane " << l << " clip " << law.clip_attractive;
-          }
+  for (int rep = 0; rep < 200; ++rep) {
+    alignas(64) double h[W], vn[W], reff[W];
+    for (unsigned l = 0; l < W; ++l) {
+      h[l] = 0.05 * std::fabs(u(rng));
+      vn[l] = 0.1 * u(rng);
+      reff[l] = 0.25 + 0.05 * std::fabs(u(rng));
+    }
+    if (rep == 0) vn[0] = std::numeric_limits<double>::quiet_NaN();
+    const L hl = S::loadu(h), vl = S::loadu(vn), rl = S::loadu(reff);
+    const L f = law.normalForce(hl, vl, rl);
+    alignas(64) double out[4][W];
+    S::storeu(out[0], f.v);
+    S::storeu(out[1], law.elasticForce(hl, rl).v);
+    S::storeu(out[2], law.dashpotPart(f, hl, rl).v);
+    S::storeu(out[3], law.elasticEnergy(hl, rl).v);
+    for (unsigned l = 0; l < W; ++l) {
+      const double fd = law.normalForce(h[l], vn[l], reff[l]);
+      const double want[4] = {fd, law.elasticForce(h[l], reff[l]), law.dashpotPart(fd, h[l], reff[l]),
+                              law.elasticEnergy(h[l], reff[l])};
+      for (int m = 0; m < 4; ++m) {
+        if (std::isnan(want[m])) {
+          EXPECT_TRUE(std::isnan(out[m][l])) << "method " << m;
+        } else if (exact) {
+          EXPECT_EQ(out[m][l], want[m]) << "method " << m << " lane " << l << " clip " << law.clip_attractive;
+        } else {
+          // The compiler may fuse a multiply and a subtraction (FMA) in one instantiation and not in the
+          // other: a few ulp of the operands (the dashpot part is a difference of two near-equal terms).
+          const double scale = std::max({std::fabs(want[m]), std::fabs(want[0]), std::fabs(want[1])});
+          EXPECT_LE(std::fabs(out[m][l] - want[m]), 4 * std::numeric_limits<double>::epsilon() * scale)
+              << "method " << m << " lane " << l << " clip " << law.clip_attractive;
         }
+      }
+    }
+  }
+}
+
+TEST(ContactLaws, LanesGiveTheBitsOfDouble) {
+  for (const HookeDashpot law : {HookeDashpot{1.0, 2.0, false}, HookeDashpot{0.7, 1.3, true}})
+    expectLanesGiveTheBitsOfDouble(law, true);
+  for (const HertzDashpot law : {HertzDashpot{1.0, 2.0, false}, HertzDashpot{0.7, 1.3, true}})
+    expectLanesGiveTheBitsOfDouble(law, false);
+}
+
+// Hertz: the elastic part is dU/dh, and the law is the Hookean one times √(h R_eff).
+TEST(HertzDashpot, ElasticForceIsDerivativeOfEnergyAndHookeTimesRootHR) {
+  const HertzDashpot hertz{1.3, 2.0, false};
+  const HookeDashpot hooke{1.3, 2.0, false};
+  for (double r : {0.25, 0.29}) {
+    for (double h : {1e-4, 1e-3, 0.01, 0.1}) {
+      const double eps = 1e-4 * h;
+      const double fd = (hertz.elasticEnergy(h + eps, r) - hertz.elasticEnergy(h - eps, r)) / (2 * eps);
+      EXPECT_NEAR(fd, hertz.elasticForce(h, r), 1e-8 * hertz.elasticForce(h, r)) << "h=" << h;
+      for (double vn : {-0.1, 0.0, 0.05}) {
+        EXPECT_NEAR(hertz.normalForce(h, vn, r), std::sqrt(h * r) * hooke.normalForce(h, vn), 1e-15) << h << " " << vn;
       }
     }
   }
