@@ -97,6 +97,13 @@ Trajectory simulate(double zeta, double dt, double u0, double h0, double t_end, 
   return tr;
 }
 
+// First recorded step with h <= 0 after the start (0: the contact never ended).
+std::size_t contactEnd(const Trajectory& tr) {
+  for (std::size_t k = 1; k < tr.h.size(); ++k)
+    if (tr.h[k] <= 0) return k;
+  return 0;
+}
+
 double maxError(const Trajectory& tr, const Exact& ex, double t_max) {
   double e = 0;
   for (std::size_t k = 0; k < tr.t.size() && tr.t[k] <= t_max; ++k) e = std::max(e, std::abs(tr.h[k] - ex.h(tr.t[k])));
@@ -170,12 +177,7 @@ TEST(TwoBodyCollision, UnderdampedContactEndsWithExactExitVelocity) {
   EXPECT_NEAR(ex.hdot(t_c), v_exit, 1e-15);
   for (double dt : {1e-3, 0.02}) {
     const Trajectory tr = simulate(zeta, dt, kU0, 0.0, t_c + 2.0);
-    std::size_t end = 0;
-    for (std::size_t k = 1; k < tr.h.size(); ++k)
-      if (tr.h[k] <= 0) {
-        end = k;
-        break;
-      }
+    const std::size_t end = contactEnd(tr);
     ASSERT_GT(end, 0u) << "contact must end";
     const double t_end = tr.t[end];
     double err = 0;
@@ -238,12 +240,7 @@ TEST(TwoBodyCollision, HertzContactTimeAndRestitution) {
     e_faster = e_ref;
     for (double dt : {1e-3, 0.02}) {
       const Trajectory tr = simulate(zeta, dt, u0, 0.0, ref.t_c + 2.0, "hertz");
-      std::size_t end = 0;
-      for (std::size_t k = 1; k < tr.h.size(); ++k)
-        if (tr.h[k] <= 0) {
-          end = k;
-          break;
-        }
+      const std::size_t end = contactEnd(tr);
       ASSERT_GT(end, 0u) << "contact must end";
       const double e = -tr.hdot.back() / u0;
       std::printf("hertz u0=%g dt=%g: t_c %.5f (reference %.5f), restitution %.6f (reference %.6f)\n", u0, dt,
