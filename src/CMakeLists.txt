@@ -1,7 +1,7 @@
 # The library in layers (ARCHITECTURE.md), each a target that links only the layers below it, so that an
 # include that reaches upwards fails to link:
-#   jamflow_base      config (toml++ private), files (zlib CRC-32 private), number formatting, statistics,
-#                     minimisers, thread model
+#   jamflow_base      config (toml++ private), files (zlib CRC-32 private), the binary serialiser, number
+#                     formatting, statistics, minimisers, thread model
 #   jamflow_engine    particles, box, contact law, neighbour list, forces, System, thermo observables
 #   jamflow_io        checkpoint, H5MD trajectory (HDF5 private)
 #   jamflow_analysis  analysis/: correlators, H(r), S_m(k), order parameters, pictures (zlib private), analyze

@@ -18,6 +18,7 @@
 
 #include "jamflow/errors.hpp"
 #include "jamflow/files.hpp"
+#include "jamflow/serial.hpp"
 
 namespace jamflow {
 
@@ -26,95 +27,15 @@ namespace {
 constexpr char kMagic[8] = {'J', 'A', 'M', 'F', 'L', 'O', 'W', 'C'};
 constexpr std::size_t kHeader = 8 + 4 + 4 + 8 + 4;
 
-// Serialises into a sink (a string or a file), keeping the payload's size and CRC-32 as it goes.
-class Writer {
+// The payload goes through the one binary serialiser (serial.hpp); the reader also carries the format version
+// of the file being read.
+using Writer = BinaryWriter;
+class Reader : public BinaryReader {
  public:
-  explicit Writer(std::function<void(const char*, std::size_t)> sink) : sink_(std::move(sink)) {}
-  template <class T>
-  void pod(const T& v) {
-    bytes(reinterpret_cast<const char*>(&v), sizeof(T));
-  }
-  template <class T>
-  void vec(const std::vector<T>& v) {
-    pod(static_cast<std::uint64_t>(v.size()));
-    bytes(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-  }
-  void str(const std::string& s) {
-    pod(static_cast<std::uint64_t>(s.size()));
-    bytes(s.data(), s.size());
-  }
-  void bytes(const char* d, std::size_t n) {
-    crc_ = crc32(d, n, crc_);
-    size_ += n;
-    sink_(d, n);
-  }
-  std::uint32_t crc() const { return crc_; }
-  std::uint64_t size() const { return size_; }
-
- private:
-  std::function<void(const char*, std::size_t)> sink_;
-  std::uint32_t crc_ = 0;
-  std::uint64_t size_ = 0;
-};
-
-// Reads the payload in order, from memory or streamed from a file (with a running CRC-32), checking every
-// length against the bytes that remain.
-class Reader {
- public:
-  Reader(const char* d, std::size_t n, const std::string& p) : mem_(d), size(n), path(p) {}
-  Reader(std::FILE* f, std::size_t n, const std::string& p) : file_(f), size(n), path(p) {}
-  template <class T>
-  T pod() {
-    T v;
-    need(sizeof(T));
-    get(&v, sizeof(T));
-    return v;
-  }
-  template <class T>
-  void vec(std::vector<T>& v, std::size_t expected = SIZE_MAX) {
-    const auto n = pod<std::uint64_t>();
-    if (expected != SIZE_MAX && n != expected) fail("array length does not match the configuration");
-    if (n > (size - pos) / sizeof(T)) fail("an array is longer than the payload (corrupt length)");
-    v.resize(n);
-    if (n > 0) get(v.data(), n * sizeof(T));
-  }
-  template <class T>
-  void array(T* dst, std::size_t count) {
-    need(count * sizeof(T));
-    if (count > 0) get(dst, count * sizeof(T));
-  }
-  std::string str() {
-    const auto n = pod<std::uint64_t>();
-    need(n);
-    std::string s(n, '\0');
-    if (n > 0) get(s.data(), n);
-    return s;
-  }
-  [[noreturn]] void fail(const char* what) const {
-    throw InputError(fmt::format("checkpoint '{}' is unusable: {}", path, what));
-  }
-  void need(std::size_t n) const {
-    if (n > size - pos) fail("payload shorter than its contents (truncated)");
-  }
-  std::uint32_t crc() const { return crc_; }
-
- private:
-  void get(void* dst, std::size_t n) {
-    if (mem_) {
-      std::memcpy(dst, mem_ + pos, n);
-    } else {
-      if (std::fread(dst, 1, n, file_) != n) fail("read error or file shorter than its header says");
-      crc_ = crc32(dst, n, crc_);
-    }
-    pos += n;
-  }
-  const char* mem_ = nullptr;
-  std::FILE* file_ = nullptr;
-  std::uint32_t crc_ = 0;
-
- public:
-  std::size_t size;
-  std::size_t pos = 0;
+  Reader(const char* d, std::size_t n, const std::string& p)
+      : BinaryReader(d, n, fmt::format("checkpoint '{}' is unusable", p)), path(p) {}
+  Reader(std::FILE* f, std::size_t n, const std::string& p)
+      : BinaryReader(f, n, fmt::format("checkpoint '{}' is unusable", p)), path(p) {}
   std::string path;
   std::uint32_t version = kCheckpointVersion;  // of the file being read
 };

@@ -373,7 +373,7 @@ std::vector<double> OnTheFlyAnalysis::saveState(bool format3) const {
   StateWriter count(true);
   writeState(count, format3);
   StateWriter w;
-  w.out.reserve(count.size());
+  w.reserve(count.size());
   writeState(w, format3);
   return std::move(w.out);
 }
