@@ -10,6 +10,7 @@
 #include <random>
 
 #include "jamflow/files.hpp"
+#include "jamflow/observables.hpp"
 #include "jamflow/study/analysis.hpp"
 #include "jamflow/study/json.hpp"
 #include "jamflow/study/study_config.hpp"
@@ -136,6 +137,11 @@ bootstrap = 20
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 16);
   EXPECT_EQ(csv.rfind(summaryCsvHeader(), 0), 0u);
   EXPECT_NE(csv.find("N2000_seed1/rate1e-05"), std::string::npos);
+  // Every thermo average of summary.json has its column (from kThermoFields, with no study code of its own).
+  for (const jamflow::ThermoField& f : jamflow::kThermoFields)
+    if (f.summary) {
+      EXPECT_NE(summaryCsvHeader().find(std::string(",") + f.summary + ","), std::string::npos) << f.summary;
+    }
   for (const auto& p : a.points) {
     EXPECT_EQ(std::isfinite(p.tau_collapse), p.n == 2000) << p.dir;
     EXPECT_EQ(std::isfinite(p.xi_collapse), p.n == 2000) << p.dir;

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "jamflow/format.hpp"
+#include "jamflow/observables.hpp"
 #include "jamflow/errors.hpp"
 #include "jamflow/files.hpp"
 #include "jamflow/study/collapse.hpp"
@@ -128,6 +129,22 @@ const std::vector<PointColumn>& pointColumns() {
   return c;
 }
 
+// The thermo fields that summary.json averages and pointColumns() does not name: read and written generically,
+// so that a new thermo observable (a kThermoFields row) reaches summary.csv with no study code.
+const std::vector<const char*>& extraThermoFields() {
+  static const std::vector<const char*> names = [] {
+    std::vector<const char*> out;
+    for (const ThermoField& f : kThermoFields) {
+      if (!f.summary) continue;
+      const bool own = std::any_of(pointColumns().begin(), pointColumns().end(),
+                                   [&](const PointColumn& c) { return std::string(c.name) == f.summary; });
+      if (!own) out.push_back(f.summary);
+    }
+    return out;
+  }();
+  return names;
+}
+
 }  // namespace
 
 bool readPointSummary(const std::string& point_dir, PointResult& r) {
@@ -150,6 +167,12 @@ bool readPointSummary(const std::string& point_dir, PointResult& r) {
   };
   read(j, Source::MeanErr);
   read(j, Source::Number);
+  r.thermo_mean.clear();
+  r.thermo_err.clear();
+  for (const char* name : extraThermoFields()) {
+    r.thermo_mean.push_back(j.meanAt(name));
+    r.thermo_err.push_back(j.errAt(name));
+  }
   // The snapshot measures; a later `jamflow analyze` of the point (analysis.json) supersedes them.
   auto snapshotMeasures = [&](const Json& src) {
     read(src, Source::Snapshot);
@@ -227,6 +250,7 @@ std::string entryJson(const Entry& e) {
 std::string summaryCsvHeader() {
   std::string h = "N,L,rate,seed";
   for (const auto& c : pointColumns()) h += fmt::format(",{}{}", c.name, c.err ? fmt::format(",{}_err", c.name) : "");
+  for (const char* name : extraThermoFields()) h += fmt::format(",{},{}_err", name, name);
   return h + ",dir\n";
 }
 
@@ -351,6 +375,9 @@ StudyAnalysis analyseStudy(const std::string& dir, const StudySpec& spec) {
   for (const auto& p : out.points) {
     std::string row = fmt::format("{},{},{},{}", p.n, csvNumber(p.L), csvNumber(p.rate), p.seed);
     for (const auto& c : pointColumns()) row += "," + csvNumber(p.*c.value) + (c.err ? "," + csvNumber(p.*c.err) : "");
+    for (std::size_t f = 0; f < extraThermoFields().size(); ++f)
+      row += "," + csvNumber(f < p.thermo_mean.size() ? p.thermo_mean[f] : NAN) + "," +
+             csvNumber(f < p.thermo_err.size() ? p.thermo_err[f] : NAN);
     out.summary_csv += row + "," + p.dir + "\n";
   }
 

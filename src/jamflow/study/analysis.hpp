@@ -34,6 +34,9 @@ struct PointResult {
   double q6 = kNaN, layering = kNaN, ordered = kNaN;  // ordered: 1 / 0 (NaN: not measured)
   double measured_strain = kNaN, max_profile_deviation = kNaN, energy_balance = kNaN;
   double steps = kNaN, wall_seconds = kNaN, ns_per_particle_step = kNaN;
+  // The other thermo averages of summary.json (kThermoFields' summary members without a column of their own
+  // above: S_kin, S_el, …, power_diss), mean and error in table order; summary.csv gains a column pair each.
+  std::vector<double> thermo_mean, thermo_err;
 };
 
 // A numeric CSV file (header line, '#' comments allowed). ok = false when missing or unreadable.
