@@ -40,6 +40,7 @@ class BinaryWriter {
     bytes(s.data(), s.size());
   }
   void bytes(const char* d, std::size_t n) {
+    if (n == 0) return;  // an empty vector's data() may be null, which fwrite and memcpy must not see
     if (checksum_) crc_ = crc32(d, n, crc_);
     size_ += n;
     sink_(d, n);
