@@ -33,7 +33,6 @@ namespace {
 std::atomic<int> g_signal{0};
 extern "C" void onSignal(int sig) { g_signal.store(sig); }
 
-
 std::string jsonStat(const MeanError& m) {
   return jsonMeanErr(m.mean, m.err);
 }

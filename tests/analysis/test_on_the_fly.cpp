@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <map>
 #include <sstream>
 #include <string>
@@ -126,27 +127,29 @@ TEST(OnTheFly, MsdFollowsParticlesByIdAcrossSorts) { checkMsdAgainstBruteForce(1
 
 TEST(OnTheFly, MsdSampledEveryFewStepsMatchesBruteForce) { checkMsdAgainstBruteForce(3); }
 
+namespace {
+
+// 120 measured steps, every analysis sampled after each and given a snapshot every 40.
+void stepSampled(System& sys, std::initializer_list<OnTheFlyAnalysis*> analyses) {
+  for (int s = 0; s < 120; ++s) {
+    sys.step(false);
+    for (OnTheFlyAnalysis* a : analyses) a->sample(sys, true);
+    if (s % 40 == 39)
+      for (OnTheFlyAnalysis* a : analyses) a->snapshot(sys, true);
+  }
+}
+
+}  // namespace
+
 TEST(OnTheFly, StateRoundTripIsExact) {
   const Config cfg = smallConfig();
   System sys = makeSystem(cfg);
   OnTheFlyAnalysis a(cfg, sys);
-  for (int s = 0; s < 120; ++s) {
-    sys.step(false);
-    a.sample(sys, true);
-    if (s % 40 == 39) a.snapshot(sys, true);
-  }
+  stepSampled(sys, {&a});
   const std::vector<double> mid = a.saveState();
   OnTheFlyAnalysis b(cfg, sys);
   b.loadState(mid);
-  for (int s = 0; s < 120; ++s) {
-    sys.step(false);
-    a.sample(sys, true);
-    b.sample(sys, true);
-    if (s % 40 == 39) {
-      a.snapshot(sys, true);
-      b.snapshot(sys, true);
-    }
-  }
+  stepSampled(sys, {&a, &b});
   std::vector<double> sa = a.saveState(), sb = b.saveState();
   ASSERT_EQ(sa.size(), sb.size());
   // The last five values are timings; everything else must be bit-identical.
@@ -178,11 +181,7 @@ TEST(OnTheFly, StreamedStateEqualsTheSavedOne) {
   const Config cfg = smallConfig();
   System sys = makeSystem(cfg);
   OnTheFlyAnalysis a(cfg, sys);
-  for (int s = 0; s < 120; ++s) {
-    sys.step(false);
-    a.sample(sys, true);
-    if (s % 40 == 39) a.snapshot(sys, true);
-  }
+  stepSampled(sys, {&a});
   const std::vector<double> saved = a.saveState();
   std::vector<double> streamed;
   std::size_t calls = 0;
