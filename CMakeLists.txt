@@ -5,6 +5,7 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+include(GNUInstallDirs)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
@@ -31,26 +32,13 @@ if(JAMFLOW_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
-# Build and run happen on the same machine (make run / make test): use the widest vector set the host has,
-# AVX-512 (x86-64-v4) or AVX2+FMA (x86-64-v3); the force kernel picks its lane width from it (simd.hpp).
-# Override with -DJAMFLOW_ARCH_FLAGS=... (e.g. "" for a portable build).
-if(NOT DEFINED JAMFLOW_ARCH_FLAGS)
-  set(JAMFLOW_ARCH_FLAGS "")
-  if(EXISTS /proc/cpuinfo)
-    file(READ /proc/cpuinfo _cpuinfo)
-    if(_cpuinfo MATCHES " avx512f " AND _cpuinfo MATCHES " avx512vl " AND _cpuinfo MATCHES " avx512bw "
-       AND _cpuinfo MATCHES " avx512dq " AND _cpuinfo MATCHES " avx512cd ")
-      set(JAMFLOW_ARCH_FLAGS "-march=x86-64-v4")
-    elseif(_cpuinfo MATCHES " avx2 " AND _cpuinfo MATCHES " fma ")
-      set(JAMFLOW_ARCH_FLAGS "-march=x86-64-v3")
-    endif()
-  endif()
-endif()
-message(STATUS "jamflow: architecture flags '${JAMFLOW_ARCH_FLAGS}'")
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 ${JAMFLOW_ARCH_FLAGS} -DNDEBUG")
+# Instruction-set levels: the portable build (library copies per x86-64 level, picked at run time) or one
+# build tuned for this host (JAMFLOW_PORTABLE, JAMFLOW_ARCH_FLAGS; cmake/JamflowIsa.cmake).
+include(cmake/JamflowIsa.cmake)
 
 add_subdirectory(src)
 add_subdirectory(app)
+include(cmake/JamflowInstall.cmake)  # cmake --install: binary, library, headers, CMake package
 if(JAMFLOW_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -22,7 +22,10 @@ void registerRun(CLI::App& app, Action& action) {
   cmd->add_option("--set", run->overrides, "Override a key: section.key=value (repeatable)");
   cmd->add_option("--threads", run->threads,
                   "OpenMP threads (default: OMP_NUM_THREADS, else as many cores as pay at this N: one below N ~ 1800)");
-  cmd->add_option("--from", run->from_dir, "Start from the final state of another run directory");
+  cmd->add_option("--from", run->from_dir,
+                  "Start from the final state of another run directory, or from a LAMMPS data file (atom_style "
+                  "sphere) or a GSD frame, which then define N, L and the diameters (docs/interchange.md)");
+  cmd->add_option("--frame", run->from_frame, "With --from FILE.gsd: the frame to start from (default the last)");
   cmd->add_flag("--resume", run->resume, "Continue the run in DIR from its last checkpoint");
   cmd->add_flag("--force", run->force, "Replace the results in an existing DIR");
   cmd->add_flag("--quiet", run->quiet, "No progress line");

@@ -12,5 +12,6 @@ using Action = std::function<int()>;
 void registerRun(CLI::App& app, Action& action);
 void registerAnalyze(CLI::App& app, Action& action);
 void registerStudy(CLI::App& app, Action& action);
+void registerExport(CLI::App& app, Action& action);
 
 }  // namespace jamflow::cli

@@ -11,7 +11,9 @@
 #include <unistd.h>
 
 #include "commands.hpp"
+#include "jamflow/build_info.hpp"
 #include "jamflow/errors.hpp"
+#include "version.hpp"
 
 namespace {
 
@@ -33,15 +35,21 @@ int main(int argc, char** argv) {
   shortOpenMpSpin(argv);
   CLI::App app{"jamflow: rheology and dynamical heterogeneity of sheared frictionless beads (Lees-Edwards MD)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "jamflow 0.1.0");
+  // --version: the version, the commit built, and which copy of the library (kernel width) this machine loaded.
+  app.set_version_flag("--version", [] {
+    return std::string("jamflow ") + jamflow::cli::version() + " (commit " + jamflow::cli::gitCommit() + ")\n" +
+           "library: " + jamflow::describeBuild();
+  });
   jamflow::cli::Action action;
   jamflow::cli::registerRun(app, action);
   jamflow::cli::registerAnalyze(app, action);
   jamflow::cli::registerStudy(app, action);
+  jamflow::cli::registerExport(app, action);
   if (argc > 1 && argv[1][0] != '-') {
     const std::string cmd = argv[1];
-    if (cmd != "run" && cmd != "analyze" && cmd != "study") {
-      std::fprintf(stderr, "jamflow: error: unknown command '%s' (commands: run, analyze, study; see jamflow --help)\n",
+    if (cmd != "run" && cmd != "analyze" && cmd != "study" && cmd != "export") {
+      std::fprintf(stderr, "jamflow: error: unknown command '%s' (commands: run, analyze, study, export; see jamflow "
+                   "--help)\n",
                    cmd.c_str());
       return 2;
     }

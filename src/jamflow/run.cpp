@@ -14,11 +14,14 @@
 #include <filesystem>
 #include <optional>
 
+#include <unistd.h>
+
 #include "jamflow/analysis/on_the_fly.hpp"
 #include "jamflow/analysis/order_parameters.hpp"
 #include "jamflow/checkpoint.hpp"
 #include "jamflow/errors.hpp"
 #include "jamflow/files.hpp"
+#include "jamflow/interchange.hpp"
 #include "jamflow/observables.hpp"
 #include "jamflow/statistics.hpp"
 #include "jamflow/system.hpp"
@@ -106,6 +109,14 @@ int runCommand(const RunOptions& opts) {
   if (!opts.config_path.empty()) cfg = loadConfigFile(opts.config_path);
   for (const auto& o : opts.overrides) applyOverride(cfg, o);
   cfg.validate();
+  // --from FILE (a LAMMPS data file or a GSD frame; interchange.hpp): the file defines N, L and the diameters.
+  std::optional<InterchangeState> imported;
+  if (!opts.from_dir.empty() && !opts.resume && isInterchangeFile(opts.from_dir)) {
+    imported = readInterchangeFile(opts.from_dir, opts.from_frame, cfg.rate);
+    cfg = configForImport(cfg, *imported, statedSystemKeys(opts.config_path, opts.overrides), opts.from_dir);
+  } else if (opts.from_frame != -1) {
+    throw InputError("--frame selects a frame of a GSD file given to --from");
+  }
 
   const bool exists = fs::exists(opts.output_dir);
   if (exists && !fs::is_directory(opts.output_dir))
@@ -183,7 +194,17 @@ int runCommand(const RunOptions& opts) {
       writeFileAtomically(probe, "");
       fs::remove(probe, ec);
     };
-    if (!opts.from_dir.empty()) {
+    if (imported) {
+      loadInterchangeState(sys, *imported);
+      if (!opts.quiet)
+        std::fprintf(stderr, "jamflow: --from %s: N = %zu, L = %.10g, Lees-Edwards offset %.10g; lab velocities taken "
+                     "at shear rate %.6g\n", opts.from_dir.c_str(), imported->size(), imported->box_length,
+                     imported->offset, imported->shear_rate);
+      imported.reset();
+      state.start_strain = sys.box().strain();
+      sys.evaluateForces(false);
+      createOutput();
+    } else if (!opts.from_dir.empty()) {
       const RunDirectory from(opts.from_dir);
       std::string used;
       const Config src = parseConfig(findCheckpoint(from, used), used);
@@ -245,6 +266,10 @@ int runCommand(const RunOptions& opts) {
   auto wall = [&] { return wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   const std::int64_t first_step = sys.stepCount();
   auto last_progress = t0;
+  // Progress: on a terminal one line rewritten in place ("\r") every 2 s; elsewhere (a log file, a pipe) a plain
+  // line every 30 s, so that logs hold no carriage returns.
+  const bool progress_tty = ::isatty(STDERR_FILENO) == 1;
+  const auto progress_every = std::chrono::seconds(progress_tty ? 2 : 30);
   double measured_wall = 0.0;
   std::int64_t measured_steps = 0;
   std::array<double, kLayers> layers{};
@@ -311,22 +336,27 @@ int runCommand(const RunOptions& opts) {
         sys.settle();
         writeCheckpoint(dir, sys, state, thermo, analysis, wall());
         if (!opts.quiet)
-          std::fprintf(stderr, "\njamflow: caught signal %d at step %lld: checkpoint written; continue with --resume\n",
-                       sig, static_cast<long long>(next));
+          std::fprintf(stderr, "%sjamflow: caught signal %d at step %lld: checkpoint written; continue with --resume\n",
+                       progress_tty ? "\n" : "", sig, static_cast<long long>(next));
         exit_code = 128 + sig;
         break;
       }
       if (!opts.quiet) {
         const auto now = std::chrono::steady_clock::now();
-        if (now - last_progress > std::chrono::seconds(2) || next == total_steps) {
+        if (now - last_progress > progress_every || next == total_steps) {
           last_progress = now;
           const double elapsed = std::chrono::duration<double>(now - t0).count();
           const double done = static_cast<double>(next - first_step);
           const double left = static_cast<double>(total_steps - next);
           const double ns = elapsed / done / static_cast<double>(cfg.n) * 1e9;
-          std::fprintf(stderr, "\rjamflow: strain %.3f / %.3f  ETA %s  %.1f ns/particle-step   ",
-                       static_cast<double>(next) * run_rate_dt, static_cast<double>(total_steps) * run_rate_dt,
-                       formatDuration(elapsed / done * left).c_str(), ns);
+          const std::string line = fmt::format("jamflow: strain {:.3f} / {:.3f}  ETA {}  {:.1f} ns/particle-step",
+                                               static_cast<double>(next) * run_rate_dt,
+                                               static_cast<double>(total_steps) * run_rate_dt,
+                                               formatDuration(elapsed / done * left), ns);
+          if (progress_tty)
+            std::fprintf(stderr, "\r%s   ", line.c_str());
+          else
+            std::fprintf(stderr, "%s\n", line.c_str());
           std::fflush(stderr);
         }
       }
@@ -335,7 +365,7 @@ int runCommand(const RunOptions& opts) {
     thermo.sync();
     throw;
   }
-  if (!opts.quiet) std::fprintf(stderr, "\n");
+  if (!opts.quiet && progress_tty) std::fprintf(stderr, "\n");
   if (exit_code != 0) return exit_code;
 
   // Summary over the measured window.

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <atomic>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -17,7 +18,9 @@ struct RunOptions {
   std::string config_path;             // empty: built-in defaults
   std::string output_dir;
   std::vector<std::string> overrides;  // section.key=value
-  std::string from_dir;                // continue from another run's final state
+  std::string from_dir;                // continue from another run's final state, or start from a file
+                                       // (LAMMPS data or GSD: interchange.hpp)
+  std::int64_t from_frame = -1;        // the GSD frame of a from_dir file (-1: the last)
   int threads = 0;                     // 0: usefulThreads(N, cores) (study/scheduler.hpp), said on stderr
   // When set, the thread count follows this value, read every step (a study re-packs its cores while the
   // point runs; results do not depend on the thread count).

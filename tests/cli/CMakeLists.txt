@@ -7,6 +7,8 @@
 #   cli.disk_full.*          ulimit -f (EFBIG) and a small tmpfs (ENOSPC; skipped where mounting is not allowed)
 #   cli.blowup.*             exit 3 with a diagnosis
 #   cli.determinism          bit-identical thermo.csv for the same seed, also between 1 and 2 threads
+#   cli.export.*             jamflow export / run --from FILE against gsd.hoomd and LAMMPS (test_export.py)
+#   cli.progress             plain progress lines (no "\r") when stderr is a file, the in-place line on a terminal
 # Scripts exit 77 when a case cannot run here (CTest reports it as skipped, with the reason in the output).
 set(JAMFLOW_PYTHON /usr/bin/python3 CACHE FILEPATH "Python 3 interpreter of the CLI reliability tests")
 set(CLI_TESTS ${CMAKE_CURRENT_SOURCE_DIR})
@@ -54,3 +56,14 @@ set_tests_properties(cli.blowup.nan PROPERTIES FIXTURES_REQUIRED cli_base)
 
 jamflow_cli_test(determinism 300 ${CLI_TESTS}/test_determinism.py ${JAMFLOW_BIN} ${CLI_WORK})
 jamflow_cli_test(openmp_env 300 ${CLI_TESTS}/test_openmp_env.py ${JAMFLOW_BIN} ${CLI_WORK})
+jamflow_cli_test(progress 120 ${CLI_TESTS}/test_progress.py ${JAMFLOW_BIN} ${CLI_WORK})
+
+# jamflow export and run --from FILE (tests/cli/test_export.py; docs/interchange.md): GSD checked with gsd.hoomd,
+# LAMMPS data and dump with lmp itself (forces, pressure, stress within 1e-10), round trips, bad input.
+set(EXPORT_PROBE $<TARGET_FILE:jamflow_interchange_probe>)
+jamflow_cli_test(export.fixture 120 ${CLI_TESTS}/test_export.py ${JAMFLOW_BIN} ${CLI_WORK} ${EXPORT_PROBE} fixture)
+set_tests_properties(cli.export.fixture PROPERTIES FIXTURES_SETUP cli_export)
+foreach(c formats lammps roundtrip bad_input)
+  jamflow_cli_test(export.${c} 180 ${CLI_TESTS}/test_export.py ${JAMFLOW_BIN} ${CLI_WORK} ${EXPORT_PROBE} ${c})
+  set_tests_properties(cli.export.${c} PROPERTIES FIXTURES_REQUIRED cli_export)
+endforeach()

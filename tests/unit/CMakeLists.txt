@@ -17,6 +17,7 @@ add_executable(jamflow_unit_tests
   test_work_split.cpp
   test_system.cpp
   test_statistics.cpp
+  test_interchange.cpp
 )
 target_link_libraries(jamflow_unit_tests PRIVATE jamflow_core ZLIB::ZLIB GTest::gtest_main jamflow_warnings)
 target_compile_definitions(jamflow_unit_tests PRIVATE JAMFLOW_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
@@ -33,3 +34,8 @@ add_executable(jamflow_physics_tests
 target_link_libraries(jamflow_physics_tests PRIVATE jamflow_core GTest::gtest_main jamflow_warnings)
 gtest_discover_tests(jamflow_physics_tests TEST_PREFIX "unit_physics." DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES
                      PROPERTIES LABELS physics TIMEOUT ${PHYSICS_TIMEOUT} ENVIRONMENT OMP_NUM_THREADS=1)
+
+# jamflow_interchange_probe: the engine's forces, stresses and contacts on a file imported as `run --from FILE`
+# does, for the CLI tests that compare them with LAMMPS and GSD readers (tests/cli/test_export.py).
+add_executable(jamflow_interchange_probe interchange_probe.cpp)
+target_link_libraries(jamflow_interchange_probe PRIVATE jamflow_core jamflow_warnings)

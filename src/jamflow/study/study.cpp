@@ -300,8 +300,9 @@ std::string findFiguresScript(const std::string& hint) {
   if (!ec) {
     fs::path d = exe.parent_path();
     for (int up = 0; up < 5 && !d.empty(); ++up, d = d.parent_path()) {
-      const fs::path cand = d / "scripts" / "figures.py";
-      if (fs::exists(cand, ec)) return cand.string();
+      // The source tree's scripts/, or an installed prefix's share/jamflow/scripts/ (cmake --install).
+      for (const fs::path& cand : {d / "scripts" / "figures.py", d / "share" / "jamflow" / "scripts" / "figures.py"})
+        if (fs::exists(cand, ec)) return cand.string();
       if (d == d.parent_path()) break;
     }
   }
