@@ -238,6 +238,14 @@ std::string Config::toToml() const {
   return out;
 }
 
+std::vector<Config::Entry> Config::entries() const {
+  std::vector<Entry> out;
+  for (const auto& s : configTable())
+    out.push_back({s.name, std::visit([this](auto member) -> decltype(Entry::value) { return this->*member; }, s.member),
+                   s.unit, s.meaning});
+  return out;
+}
+
 std::int64_t Config::stepsForStrain(double strain_amount) const {
   if (rate <= 0.0) return 0;
   return static_cast<std::int64_t>(std::llround(strain_amount / (rate * dt)));

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <variant>
 #include <vector>
 
 namespace jamflow {
@@ -53,6 +54,14 @@ struct Config {
   // Throws InputError naming the first impossible parameter.
   void validate() const;
   std::string toToml() const;
+  // Every key with its resolved value, unit and meaning, in the one table's order (self-describing outputs:
+  // the trajectory's H5MD parameters group).
+  struct Entry {
+    std::string key;  // section.key
+    std::variant<std::int64_t, double, bool, std::string> value;
+    std::string unit, meaning;
+  };
+  std::vector<Entry> entries() const;
   // Physics keys differ (everything except run.strain and output.*)? Returns the first differing key or "".
   std::string firstPhysicsDifference(const Config& other) const;
 };

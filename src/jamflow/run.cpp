@@ -238,7 +238,7 @@ int runCommand(const RunOptions& opts) {
   thermo.open(dir.path("thermo.csv"), opts.resume ? state.thermo_bytes : 0);
   if (!opts.resume) thermo.append(ThermoSample::csvHeader());
   TrajectoryWriter traj;
-  if (snapshot_every > 0) traj.open(dir.path("trajectory.h5"), sys, opts.resume, state.frames);
+  if (snapshot_every > 0) traj.open(dir.path("trajectory.h5"), sys, cfg, opts.resume, state.frames);
 
   const auto t0 = std::chrono::steady_clock::now();
   const double wall_before = state.wall_seconds;
