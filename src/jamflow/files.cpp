@@ -5,6 +5,7 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -125,6 +126,95 @@ std::uint32_t crc32(const void* data, std::size_t n, std::uint32_t crc) {
   // add for n = 0: zlib would take the null data() of an empty vector as a request for the initial value 0.
   if (n == 0) return crc;
   return static_cast<std::uint32_t>(::crc32_z(crc, static_cast<const Bytef*>(data), n));
+}
+
+namespace {
+// The pid holding a flock on the file with this inode, from /proc/locks ("1: FLOCK ADVISORY WRITE pid
+// maj:min:inode start end"); 0 when it cannot be told.
+long lockHolder(const struct stat& st) {
+  std::ifstream locks("/proc/locks");
+  std::string line;
+  while (std::getline(locks, line)) {
+    std::istringstream in(line);
+    std::string slot, kind, mode, access, dev;
+    long pid = 0;
+    if (!(in >> slot >> kind)) continue;
+    if (kind == "->") in >> kind;  // a waiter's line
+    if (!(in >> mode >> access >> pid >> dev) || kind != "FLOCK") continue;
+    const auto last = dev.rfind(':');
+    if (last != std::string::npos && std::strtoull(dev.c_str() + last + 1, nullptr, 10) == st.st_ino) return pid;
+  }
+  return 0;
+}
+}  // namespace
+
+DirectoryLock::DirectoryLock(const std::string& dir, const std::string& what) : dir_(dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) {
+    created_dir_ = fs::create_directories(dir, ec);
+    if (ec) throw InputError(fmt::format("cannot create directory '{}': {}", dir, ec.message()));
+  }
+  path_ = (fs::path(dir) / kFileName).string();
+  // The lock file may be removed by its holder between our open and our flock: then we hold a lock on a
+  // file nobody else will see, so check that the path still names our file, and try again if not.
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const int fd = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) throw InputError(fmt::format("cannot create the lock file '{}': {}", path_, std::strerror(errno)));
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      const int err = errno;
+      struct stat st {};
+      const long pid = ::fstat(fd, &st) == 0 ? lockHolder(st) : 0;
+      ::close(fd);
+      if (err != EWOULDBLOCK) throw InputError(fmt::format("cannot lock '{}': {}", path_, std::strerror(err)));
+      throw InputError(fmt::format("{}: directory '{}' is in use by another jamflow process{}; one writer per "
+                                   "directory: wait for it to finish or stop it",
+                                   what, dir, pid > 0 ? fmt::format(" (pid {})", pid) : ""));
+    }
+    struct stat mine {}, named {};
+    if (::fstat(fd, &mine) == 0 && ::stat(path_.c_str(), &named) == 0 && mine.st_ino == named.st_ino &&
+        mine.st_dev == named.st_dev) {
+      fd_ = fd;
+      return;
+    }
+    ::close(fd);
+  }
+  throw InputError(fmt::format("cannot lock '{}': its lock file keeps being replaced", dir));
+}
+
+void DirectoryLock::release() {
+  if (fd_ < 0) return;
+  std::error_code ec;
+  std::filesystem::remove(path_, ec);  // while still holding it: no newcomer can lock the old file
+  ::close(fd_);
+  fd_ = -1;
+  if (created_dir_ && std::filesystem::is_empty(dir_, ec)) std::filesystem::remove(dir_, ec);
+}
+
+DirectoryLock::~DirectoryLock() { release(); }
+
+DirectoryLock::DirectoryLock(DirectoryLock&& o) noexcept
+    : fd_(o.fd_), dir_(std::move(o.dir_)), path_(std::move(o.path_)), created_dir_(o.created_dir_) {
+  o.fd_ = -1;
+}
+
+DirectoryLock& DirectoryLock::operator=(DirectoryLock&& o) noexcept {
+  if (this != &o) {
+    release();
+    fd_ = o.fd_;
+    dir_ = std::move(o.dir_);
+    path_ = std::move(o.path_);
+    created_dir_ = o.created_dir_;
+    o.fd_ = -1;
+  }
+  return *this;
+}
+
+bool directoryEmptyButLock(const std::string& dir) {
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec))
+    if (e.path().filename() != DirectoryLock::kFileName) return false;
+  return true;
 }
 
 }  // namespace jamflow

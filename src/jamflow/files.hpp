@@ -36,6 +36,33 @@ class AppendFile {
   std::uint64_t size_ = 0;
 };
 
+// One writer per directory: an advisory flock(2) on DIR/.jamflow.lock, held while the object lives. The kernel
+// drops the lock when its process dies, so a run killed with SIGKILL never blocks its --resume (the empty file
+// it leaves is no lock). Another process that wants the directory gets InputError naming the holder's pid
+// (read from /proc/locks). The directory is created if needed; on release the lock file is removed, and so is
+// the directory when this lock created it and nothing else was written there (a start that failed).
+class DirectoryLock {
+ public:
+  static constexpr const char* kFileName = ".jamflow.lock";
+  DirectoryLock() = default;
+  // `what` names the writer in the error ("run", "study", "analyze").
+  DirectoryLock(const std::string& dir, const std::string& what);
+  ~DirectoryLock();
+  DirectoryLock(DirectoryLock&& o) noexcept;
+  DirectoryLock& operator=(DirectoryLock&& o) noexcept;
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+  bool held() const { return fd_ >= 0; }
+  void release();
+
+ private:
+  int fd_ = -1;
+  std::string dir_, path_;
+  bool created_dir_ = false;
+};
+// Whether DIR holds nothing but (possibly) a lock file.
+bool directoryEmptyButLock(const std::string& dir);
+
 std::uint32_t crc32(const void* data, std::size_t n, std::uint32_t crc = 0);
 
 }  // namespace jamflow

@@ -110,10 +110,13 @@ int runCommand(const RunOptions& opts) {
   const bool exists = fs::exists(opts.output_dir);
   if (exists && !fs::is_directory(opts.output_dir))
     throw InputError(fmt::format("output '{}' exists and is not a directory", opts.output_dir));
-  if (exists && !opts.resume && !opts.force && !fs::is_empty(opts.output_dir))
+  if (!exists && opts.resume) throw InputError(fmt::format("--resume: no run directory '{}'", opts.output_dir));
+  // One writer per run directory, from here to the end of the run (a study's point included: it comes here).
+  // Taken before the directory is looked at, so that two runs started together cannot both find it new.
+  const DirectoryLock lock(opts.output_dir, "run");
+  if (!opts.resume && !opts.force && !directoryEmptyButLock(opts.output_dir))
     throw InputError(fmt::format("output directory '{}' exists: use --resume to continue it or --force to replace it",
                                  opts.output_dir));
-  if (!exists && opts.resume) throw InputError(fmt::format("--resume: no run directory '{}'", opts.output_dir));
   if (opts.resume) {  // the run's own config, which the given one may only repeat
     const Config stored = loadConfigFile(dir.path("config.toml"));
     if (opts.config_path.empty() && opts.overrides.empty()) {

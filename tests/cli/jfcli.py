@@ -205,7 +205,8 @@ def compare_runs(ref_dir, got_dir):
     ref_files = {f for f in os.listdir(ref_dir) if os.path.isfile(os.path.join(ref_dir, f))}
     got_files = {f for f in os.listdir(got_dir) if os.path.isfile(os.path.join(got_dir, f))}
     skip = {"checkpoint.bin", "checkpoint.prev.bin", "trajectory.h5", "config.toml", "summary.json",
-            "checkpoint.bin.corrupt"}  # the unreadable checkpoint a fallback resume keeps for inspection
+            "checkpoint.bin.corrupt",  # the unreadable checkpoint a fallback resume keeps for inspection
+            ".jamflow.lock"}  # the (empty, unlocked) lock file a killed run leaves
     for name in sorted((ref_files | got_files) - skip):
         if name.endswith(".tmp"):
             problems.append(f"leftover temporary file {name}")

@@ -78,10 +78,13 @@ int analyzeCommand(const AnalyzeOptions& opts) {
     out = base.string() + "-analysis";
   }
   const bool in_place = is_run && fs::exists(out, ec) && fs::equivalent(out, src, ec);
+  DirectoryLock lock;  // one writer per directory: in place, a run still writing there stops the analysis
+  if (in_place) lock = DirectoryLock(out.string(), "analyze");
   if (!in_place) {
     if (fs::exists(out, ec)) {
       if (!fs::is_directory(out, ec)) throw InputError(fmt::format("analyze: output '{}' is not a directory", out.string()));
-      if (!fs::is_empty(out, ec) && !fs::exists(out / "analysis.json", ec))
+      lock = DirectoryLock(out.string(), "analyze");
+      if (!directoryEmptyButLock(out.string()) && !fs::exists(out / "analysis.json", ec))
         throw InputError(fmt::format("analyze: output directory '{}' exists and is not an analyze output; choose "
                                      "another with -o",
                                      out.string()));
@@ -96,10 +99,7 @@ int analyzeCommand(const AnalyzeOptions& opts) {
     const Config cfg = loadConfigFile((src / "config.toml").string());
     if (cfg.rate > 0) warmup_steps = cfg.stepsForStrain(cfg.warmup_strain);
   }
-  if (!in_place) {
-    fs::create_directories(out, ec);
-    if (ec) throw InputError(fmt::format("analyze: cannot create '{}': {}", out.string(), ec.message()));
-  }
+  if (!lock.held()) lock = DirectoryLock(out.string(), "analyze");  // creates the new output directory
 
   SnapshotAnalysis snaps;
   double seconds = 0.0;

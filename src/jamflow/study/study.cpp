@@ -388,7 +388,10 @@ int studyCommand(const StudyOptions& opts) {
 
   const bool exists = fs::exists(dir);
   if (exists && !fs::is_directory(dir)) throw InputError(fmt::format("output '{}' exists and is not a directory", dir));
-  if (exists && !opts.resume && !opts.dry_run && !opts.analyze_only && !fs::is_empty(dir))
+  // One writer per study directory (each point's run also locks its own): a dry run only reads.
+  DirectoryLock study_lock;
+  if (!opts.dry_run) study_lock = DirectoryLock(dir, "study");
+  if (!opts.resume && !opts.dry_run && !opts.analyze_only && !directoryEmptyButLock(dir))
     throw InputError(fmt::format("output directory '{}' exists: use --resume to continue that study (finished points "
                                  "are kept), or choose a new directory",
                                  dir));
