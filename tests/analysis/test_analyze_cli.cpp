@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -57,11 +58,23 @@ class AnalyzeCli : public ::testing::Test {
                          " --set system.n=300 --set shear.rate=0.1 --set run.warmup_strain=0.02 --set run.strain=0.06"
                          " --set output.snapshot_every=0.02 --set output.checkpoint_every=0");
     ASSERT_EQ(r.code, 0) << r.err;
+    // The run's own H(r) and S_m(k), before any analyze rewrites them in place.
+    run_hr_ = slurp(base_ / "run" / "hr.csv");
+    run_sk_ = slurp(base_ / "run" / "sk.csv");
   }
   static void TearDownTestSuite() { fs::remove_all(base_); }
   static fs::path base_;
+  static std::string run_hr_, run_sk_;
 };
 fs::path AnalyzeCli::base_;
+std::string AnalyzeCli::run_hr_, AnalyzeCli::run_sk_;
+
+// The inode of a file: analyze writes atomically (a new file renamed over the old), so a new inode says that
+// the file was written again, not merely left alone.
+ino_t inode(const fs::path& p) {
+  struct stat st {};
+  return ::stat(p.c_str(), &st) == 0 ? st.st_ino : 0;
+}
 
 }  // namespace
 
@@ -97,9 +110,10 @@ TEST_F(AnalyzeCli, RunWritesDynamicsFiles) {
 TEST_F(AnalyzeCli, InPlaceTouchesOnlyItsOwnFiles) {
   const fs::path d = base_ / "run";
   const std::string summary = slurp(d / "summary.json"), config = slurp(d / "config.toml"),
-                    thermo = slurp(d / "thermo.csv"), vacf = slurp(d / "vacf.csv"), hr = slurp(d / "hr.csv"),
-                    sk = slurp(d / "sk.csv");
-  ASSERT_FALSE(hr.empty());
+                    thermo = slurp(d / "thermo.csv"), vacf = slurp(d / "vacf.csv");
+  ASSERT_FALSE(run_hr_.empty());
+  ASSERT_FALSE(run_sk_.empty());
+  const ino_t hr_before = inode(d / "hr.csv"), sk_before = inode(d / "sk.csv");
   const Result r = run("analyze --quiet " + d.string());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(slurp(d / "summary.json"), summary);
@@ -108,17 +122,20 @@ TEST_F(AnalyzeCli, InPlaceTouchesOnlyItsOwnFiles) {
   EXPECT_EQ(slurp(d / "vacf.csv"), vacf);
   EXPECT_TRUE(fs::exists(d / "analysis.json"));
   EXPECT_TRUE(fs::exists(d / "frame_0003.png"));  // the last frame (4 frames, the first in the warm-up)
-  // In place, analyze rewrites hr.csv and sk.csv: from the same frames they are the run's own, byte for byte.
-  EXPECT_EQ(slurp(d / "hr.csv"), hr);
-  EXPECT_EQ(slurp(d / "sk.csv"), sk);
+  // In place, analyze rewrites hr.csv and sk.csv (new files), and from the same frames they are the run's own,
+  // byte for byte.
+  EXPECT_NE(inode(d / "hr.csv"), hr_before);
+  EXPECT_NE(inode(d / "sk.csv"), sk_before);
+  EXPECT_EQ(slurp(d / "hr.csv"), run_hr_);
+  EXPECT_EQ(slurp(d / "sk.csv"), run_sk_);
 }
 
 TEST_F(AnalyzeCli, RecomputedHrMatchesTheRun) {
   const fs::path d = base_ / "run", out = base_ / "re";
   const Result r = run("analyze --quiet " + d.string() + " -o " + out.string());
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(slurp(out / "hr.csv"), slurp(d / "hr.csv"));
-  EXPECT_EQ(slurp(out / "sk.csv"), slurp(d / "sk.csv"));
+  EXPECT_EQ(slurp(out / "hr.csv"), run_hr_);  // the run's, not a copy an earlier in-place analyze wrote
+  EXPECT_EQ(slurp(out / "sk.csv"), run_sk_);
   const std::string a = slurp(out / "analysis.json");
   EXPECT_NE(a.find("\"frames\": 3"), std::string::npos) << a;
   // The snapshot members are the run's own (same frames, same code; the trajectory stores the particles in id

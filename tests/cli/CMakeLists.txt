@@ -7,6 +7,7 @@
 #   cli.disk_full.*          ulimit -f (EFBIG) and a small tmpfs (ENOSPC; skipped where mounting is not allowed)
 #   cli.blowup.*             exit 3 with a diagnosis
 #   cli.lock.*               one writer per run / study directory (flock), stale locks after SIGKILL
+#   cli.validation_limits    run-validation fails on each missed limit (S/P/T, error estimates, balance, profile)
 #   cli.h5md                 trajectory.h5 against the H5MD 1.1 spec (h5py) and Debian's MDAnalysis
 #   cli.determinism          bit-identical thermo.csv for the same seed, also between 1 and 2 threads
 # Scripts exit 77 when a case cannot run here (CTest reports it as skipped, with the reason in the output).
@@ -58,6 +59,8 @@ set_tests_properties(cli.blowup.nan PROPERTIES FIXTURES_REQUIRED cli_base)
 foreach(c run_run run_resume analyze_run study_run stale race)
   jamflow_cli_test(lock.${c} 120 ${CLI_TESTS}/test_lock.py ${JAMFLOW_BIN} ${CLI_WORK} ${c})
 endforeach()
+# validation/run-validation exits 1 when a limit of docs/validation.md is missed (on the measured summaries)
+jamflow_cli_test(validation_limits 60 ${CLI_TESTS}/test_validation_limits.py ${CMAKE_SOURCE_DIR} ${CLI_WORK})
 # trajectory.h5 is H5MD 1.1 that h5py and MDAnalysis read correctly (the sheared box included)
 jamflow_cli_test(h5md 120 ${CLI_TESTS}/test_h5md.py ${JAMFLOW_BIN} ${CLI_WORK})
 jamflow_cli_test(determinism 300 ${CLI_TESTS}/test_determinism.py ${JAMFLOW_BIN} ${CLI_WORK})
