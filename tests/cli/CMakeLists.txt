@@ -7,6 +7,7 @@
 #   cli.disk_full.*          ulimit -f (EFBIG) and a small tmpfs (ENOSPC; skipped where mounting is not allowed)
 #   cli.blowup.*             exit 3 with a diagnosis
 #   cli.lock.*               one writer per run / study directory (flock), stale locks after SIGKILL
+#   cli.study_faults.*       kill -9 of a study at random moments, then --resume; a failing point reported, others go on
 #   cli.validation_limits    run-validation fails on each missed limit (S/P/T, error estimates, balance, profile)
 #   cli.h5md                 trajectory.h5 against the H5MD 1.1 spec (h5py) and Debian's MDAnalysis
 #   cli.determinism          bit-identical thermo.csv for the same seed, also between 1 and 2 threads
@@ -59,6 +60,10 @@ set_tests_properties(cli.blowup.nan PROPERTIES FIXTURES_REQUIRED cli_base)
 foreach(c run_run run_resume analyze_run study_run stale race)
   jamflow_cli_test(lock.${c} 120 ${CLI_TESTS}/test_lock.py ${JAMFLOW_BIN} ${CLI_WORK} ${c})
 endforeach()
+# Studies under faults: 12 random SIGKILLs of a --jobs 2 study, then --resume = the uninterrupted results; a point
+# that cannot run is reported, the other chain finishes, exit 2
+jamflow_cli_test(study_faults.kills 300 ${CLI_TESTS}/test_study_faults.py ${JAMFLOW_BIN} ${CLI_WORK} kills --kills 12)
+jamflow_cli_test(study_faults.failing_point 180 ${CLI_TESTS}/test_study_faults.py ${JAMFLOW_BIN} ${CLI_WORK} failing_point)
 # validation/run-validation exits 1 when a limit of docs/validation.md is missed (on the measured summaries)
 jamflow_cli_test(validation_limits 60 ${CLI_TESTS}/test_validation_limits.py ${CMAKE_SOURCE_DIR} ${CLI_WORK})
 # trajectory.h5 is H5MD 1.1 that h5py and MDAnalysis read correctly (the sheared box included)

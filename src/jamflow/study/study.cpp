@@ -479,7 +479,22 @@ int studyCommand(const StudyOptions& opts) {
   std::atomic<int> completed{0};
   std::atomic<bool> stop{false};
   std::atomic<int> interrupt_rc{0};
-  std::atomic<int> failed_chains{0};
+  // Points that failed (exit 2: bad input, a busy or broken directory; exit 3: numerical): each stops the rest
+  // of its chain (the next rate starts from its state), the other chains go on, and the study ends non-zero
+  // naming them.
+  struct FailedPoint {
+    std::string dir, reason;
+    int code;
+  };
+  std::vector<FailedPoint> failed_points;
+  std::mutex failed_mutex;
+  auto fail = [&](const StudyPoint& p, const StudyChain& c, const std::string& reason, int code) {
+    log(fmt::format("jamflow study: {}: {}: {}; the rest of the N = {}, seed {} chain is skipped{}", p.dir,
+                    code == 3 ? "numerical failure" : "failed", reason, c.n, c.seed,
+                    code == 3 ? " (the last good checkpoint is kept)" : ""));
+    std::lock_guard<std::mutex> guard(failed_mutex);
+    failed_points.push_back({p.dir, reason, code});
+  };
   std::atomic<std::size_t> next_chain{0};
   std::exception_ptr first_error;
   std::mutex error_mutex;
@@ -584,16 +599,11 @@ int studyCommand(const StudyOptions& opts) {
           std::filesystem::create_directories(fs::path(ro.output_dir).parent_path());
           rc = runCommand(ro);
         } catch (const NumericalError& e) {
-          failed_chains.fetch_add(1);
-          log(fmt::format("jamflow study: {}: numerical failure: {}; the rest of the N = {}, seed {} chain is skipped "
-                          "(the last good checkpoint is kept)",
-                          p.dir, e.what(), chain.n, chain.seed));
+          fail(p, chain, e.what(), 3);
           break;
         } catch (const std::exception& e) {
-          std::lock_guard<std::mutex> lock(error_mutex);
-          if (!first_error) first_error = std::make_exception_ptr(InputError(fmt::format("point {}: {}", p.dir, e.what())));
-          stop.store(true);
-          return;
+          fail(p, chain, e.what(), 2);
+          break;
         }
         if (rc != 0) {
           interrupt_rc.store(rc);
@@ -643,10 +653,17 @@ int studyCommand(const StudyOptions& opts) {
 
   const int arc = analyseAndDraw(dir, spec, opts, t_start);
   if (arc != 0) return arc;
-  if (failed_chains.load() > 0) {
-    std::fprintf(stderr, "jamflow study: %d chain%s stopped on a numerical failure (exit 3)\n", failed_chains.load(),
-                 failed_chains.load() == 1 ? "" : "s");
-    return 3;
+  if (!failed_points.empty()) {
+    int code = 3;
+    for (const auto& f : failed_points) {
+      std::fprintf(stderr, "jamflow study: point %s failed (exit %d): %s\n", f.dir.c_str(), f.code, f.reason.c_str());
+      if (f.code == 2) code = 2;
+    }
+    std::fprintf(stderr,
+                 "jamflow study: %zu point%s failed (above; the rest of each one's chain was skipped, the other chains "
+                 "finished); fix the cause and continue with --resume\n",
+                 failed_points.size(), failed_points.size() == 1 ? "" : "s");
+    return code;
   }
   return 0;
 }
