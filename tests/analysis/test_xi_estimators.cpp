@@ -367,6 +367,10 @@ TEST(XiEstimators, UncorrelatedFieldGivesNothing) {
   std::printf("uncorrelated: xi_H = %.3f +- %.3f (A = %.3g +- %.2g), xi_k = %.3f +- %.3f, chi = %.3g +- %.2g\n",
               e.xi_h.mean, e.xi_h.err, e.amp.mean, e.amp.err, e.k.xi, e.k.xi_err, e.k.chi, e.k.chi_err);
   EXPECT_LT(std::fabs(e.k.chi), 2.5 * e.k.chi_err);
+  // With no correlated part the fit's error is huge (chi_err ≈ 28), so the line above tolerates |chi| up to ~70
+  // here: a bias of the estimator at zero signal would pass it. The correlated fields at xi0 = 1 give chi = 0.13 (all correlated) and 0.054 (60 %
+  // uncorrelated) in GaussianFieldsWithinTheirErrors: "nothing" must be far below those.
+  EXPECT_LT(std::fabs(e.k.chi), 0.01) << "an uncorrelated field must give chi ~ 0 (correlated ones: 0.05-0.13)";
   // Either no positive tail at all (NaN) or a length and amplitude consistent with zero.
   if (std::isfinite(e.xi_h.mean)) {
     EXPECT_LT(e.amp.mean, 2.5 * e.amp.err);

@@ -733,11 +733,12 @@ def _(ctx):
                protect=[src])
 
 
-# ---------------------------------------------------------------- study / analyze (skipped until they exist)
+# ---------------------------------------------------------------- study / analyze
 def need_subcommand(ctx, name):
+    # Both subcommands exist: a help text that no longer describes one is a failure, not a skip.
     ok, text = ctx.jf.has_subcommand(name)
     if not ok:
-        raise Skip(f"'jamflow {name} --help' does not describe a '{name}' subcommand yet")
+        ctx.problems.append(f"'jamflow {name} --help' does not describe a '{name}' subcommand")
     return text
 
 

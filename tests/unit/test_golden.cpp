@@ -82,13 +82,26 @@ Result compute(const GoldenCase& gc) {
 
   // The reference path must agree before anything is written or compared.
   std::vector<double> rx, ry, rz;
-  referenceForces(p, test::velocities(p), sys.box(), sys.law(), rx, ry, rz);
+  const ContactMeasures ref = referenceForces(p, test::velocities(p), sys.box(), sys.law(), rx, ry, rz);
   const double scale = std::max({test::maxAbs(rx), test::maxAbs(ry), test::maxAbs(rz)});
   for (std::size_t i = 0; i < p.size(); ++i) {
     EXPECT_NEAR(p.fx[i], rx[i], 1e-12 * scale);
     EXPECT_NEAR(p.fy[i], ry[i], 1e-12 * scale);
     EXPECT_NEAR(p.fz[i], rz[i], 1e-12 * scale);
   }
+  // The contact entries of the stress file too: without this only the file written by this same code backs them
+  // (a regenerated golden file would bless any change of the tensors, energy, dissipation or contact count).
+  double tscale = 0.0;
+  for (int c = 0; c < 6; ++c) tscale = std::max({tscale, std::abs(ref.elastic[c]), std::abs(ref.dashpot[c])});
+  for (int c = 0; c < 6; ++c) {
+    EXPECT_NEAR(m.elastic[c], ref.elastic[c], 1e-12 * tscale) << "elastic component " << c << " vs reference";
+    EXPECT_NEAR(m.dashpot[c], ref.dashpot[c], 1e-12 * tscale) << "dashpot component " << c << " vs reference";
+  }
+  EXPECT_NEAR(m.elastic_energy, ref.elastic_energy, 1e-12 * ref.elastic_energy);
+  EXPECT_NEAR(m.dissipation, ref.dissipation, 1e-12 * std::abs(ref.dissipation));
+  EXPECT_EQ(m.contacts, ref.contacts);
+  EXPECT_GT(ref.contacts, 0.0);
+  EXPECT_NEAR(m.max_overlap, ref.max_overlap, 1e-12 * ref.max_overlap);
 
   Result r;
   r.force.resize(p.size());
