@@ -6,6 +6,10 @@
 #   cli.crash.*              SIGKILL at random moments + --resume, SIGINT/SIGTERM, checkpoint fallback
 #   cli.disk_full.*          ulimit -f (EFBIG) and a small tmpfs (ENOSPC; skipped where mounting is not allowed)
 #   cli.blowup.*             exit 3 with a diagnosis
+#   cli.lock.*               one writer per run / study directory (flock), stale locks after SIGKILL
+#   cli.study_faults.*       kill -9 of a study at random moments, then --resume; a failing point reported, others go on
+#   cli.validation_limits    run-validation fails on each missed limit (S/P/T, error estimates, balance, profile)
+#   cli.h5md                 trajectory.h5 against the H5MD 1.1 spec (h5py) and Debian's MDAnalysis
 #   cli.determinism          bit-identical thermo.csv for the same seed, also between 1 and 2 threads
 #   cli.export.*             jamflow export / run --from FILE against gsd.hoomd and LAMMPS (test_export.py)
 #   cli.progress             plain progress lines (no "\r") when stderr is a file, the in-place line on a terminal
@@ -54,6 +58,18 @@ jamflow_cli_test(blowup.config 90 ${CLI_TESTS}/test_blowup.py ${JAMFLOW_BIN} ${C
 jamflow_cli_test(blowup.nan 90 ${CLI_TESTS}/test_blowup.py ${JAMFLOW_BIN} ${CLI_WORK} nan)
 set_tests_properties(cli.blowup.nan PROPERTIES FIXTURES_REQUIRED cli_base)
 
+# One writer per directory: a second run / resume / analyze / study gets exit 2 naming the holder; kill -9 leaves no lock
+foreach(c run_run run_resume analyze_run study_run stale race)
+  jamflow_cli_test(lock.${c} 120 ${CLI_TESTS}/test_lock.py ${JAMFLOW_BIN} ${CLI_WORK} ${c})
+endforeach()
+# Studies under faults: 12 random SIGKILLs of a --jobs 2 study, then --resume = the uninterrupted results; a point
+# that cannot run is reported, the other chain finishes, exit 2
+jamflow_cli_test(study_faults.kills 300 ${CLI_TESTS}/test_study_faults.py ${JAMFLOW_BIN} ${CLI_WORK} kills --kills 12)
+jamflow_cli_test(study_faults.failing_point 180 ${CLI_TESTS}/test_study_faults.py ${JAMFLOW_BIN} ${CLI_WORK} failing_point)
+# validation/run-validation exits 1 when a limit of docs/validation.md is missed (on the measured summaries)
+jamflow_cli_test(validation_limits 60 ${CLI_TESTS}/test_validation_limits.py ${CMAKE_SOURCE_DIR} ${CLI_WORK})
+# trajectory.h5 is H5MD 1.1 that h5py and MDAnalysis read correctly (the sheared box included)
+jamflow_cli_test(h5md 120 ${CLI_TESTS}/test_h5md.py ${JAMFLOW_BIN} ${CLI_WORK})
 jamflow_cli_test(determinism 300 ${CLI_TESTS}/test_determinism.py ${JAMFLOW_BIN} ${CLI_WORK})
 jamflow_cli_test(openmp_env 300 ${CLI_TESTS}/test_openmp_env.py ${JAMFLOW_BIN} ${CLI_WORK})
 jamflow_cli_test(progress 120 ${CLI_TESTS}/test_progress.py ${JAMFLOW_BIN} ${CLI_WORK})
