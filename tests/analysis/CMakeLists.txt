@@ -14,7 +14,7 @@ add_executable(jamflow_analysis_tests
 target_link_libraries(jamflow_analysis_tests PRIVATE jamflow_core ZLIB::ZLIB GTest::gtest_main jamflow_warnings)
 target_compile_definitions(jamflow_analysis_tests PRIVATE JAMFLOW_BIN="$<TARGET_FILE:jamflow>")
 add_dependencies(jamflow_analysis_tests jamflow)
-jamflow_scaled_timeout(ANALYSIS_TIMEOUT 300)
+jamflow_scaled_timeout(ANALYSIS_TIMEOUT 900)  # the xi known-answer tests: ~300 s on a loaded 2-core Xeon
 gtest_discover_tests(jamflow_analysis_tests TEST_PREFIX "analysis." DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS analysis TIMEOUT ${ANALYSIS_TIMEOUT}
                      ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
