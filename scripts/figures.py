@@ -3,17 +3,24 @@
 
     python3 scripts/figures.py STUDY_DIR
 
-Reads only what `jamflow study` wrote: STUDY_DIR/summary.csv, STUDY_DIR/exponents.json and the per-point files
-(vacf.csv, msd.csv, hr.csv, snapshot_*.png) in the point directories named by summary.csv's `dir` column.
+Reads only what `jamflow study` wrote, through the jamflow package's readers (jamflow.Study, jamflow.files):
+STUDY_DIR/summary.csv, STUDY_DIR/exponents.json and the per-point files (vacf.csv, msd.csv, hr.csv,
+snapshot_*.png) in the point directories named by summary.csv's `dir` column.
 Writes STUDY_DIR/figures/fig1..fig5 as .png and .pdf. No physics is computed here: every fitted line, scale
 (tau, xi) and exponent comes from the C++ analysis; missing inputs give a panel with a note instead.
 """
-import csv
 import glob
-import json
 import math
 import os
 import sys
+
+# The jamflow package's readers (python/jamflow: Run, Study, read_csv): an installed package, else the source
+# tree's (its file readers need no compiled part).
+try:
+    import jamflow.files
+except ImportError:
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "python"))
+    import jamflow.files
 
 import matplotlib
 
@@ -42,36 +49,19 @@ def finite(x):
 
 
 def read_summary(study):
-    rows = []
-    with open(os.path.join(study, "summary.csv"), newline="") as f:
-        for r in csv.DictReader(f):
-            row = {k: (v if k == "dir" else num(v)) for k, v in r.items()}
-            rows.append(row)
-    return rows
+    """summary.csv (jamflow.Study) as a list of {column: value} rows."""
+    table = jamflow.Study(study).table
+    return [{k: (str(row[k]) if k == "dir" else float(row[k])) for k in table.dtype.names} for row in table]
 
 
 def read_table(path):
-    """A numeric CSV as {column: list}; None when missing or empty."""
+    """A point's CSV file (jamflow.files.read_csv) as {column: list}; None when missing or empty."""
     if not os.path.exists(path):
         return None
-    cols = None
-    with open(path, newline="") as f:
-        for line in f:
-            line = line.strip()
-            if not line or line.startswith("#"):
-                continue
-            cells = [c.strip() for c in line.split(",")]
-            if cols is None:
-                names = cells
-                cols = {n: [] for n in names}
-                continue
-            if len(cells) < len(names):
-                continue
-            for n, c in zip(names, cells):
-                cols[n].append(num(c))
-    if not cols or not any(len(v) for v in cols.values()):
+    t = jamflow.files.read_csv(path)
+    if len(t) == 0:
         return None
-    return cols
+    return {n: [float(v) for v in t[n]] for n in t.dtype.names}
 
 
 def rate_label(r):
@@ -461,8 +451,7 @@ def main(argv):
     rows = read_summary(study)
     ex = {}
     try:
-        with open(os.path.join(study, "exponents.json")) as f:
-            ex = json.load(f)
+        ex = jamflow.Study(study).exponents
     except (OSError, ValueError) as err:
         print(f"figures.py: note: exponents.json unreadable ({err}); fitted lines left out", file=sys.stderr)
     outdir = os.path.join(study, "figures")

@@ -6,7 +6,8 @@
 #   jamflow_io        checkpoint, H5MD trajectory (HDF5 private), interchange: GSD / LAMMPS / XYZ export and
 #                     import (gsd_file: the GSD file layer; toml++ private, for the keys a config file states)
 #   jamflow_analysis  analysis/: correlators, H(r), S_m(k), order parameters, pictures (zlib private), analyze
-#   jamflow_driver    run.cpp: one run (the step loop and its outputs)
+#   jamflow_driver    run.cpp: one run (the step loop and its outputs); run_schedule: its measured steps and
+#                     thermo rows; simulation: the same step loop in-process, without a directory (Python)
 #   jamflow_study     study/: many runs, their analysis and fits
 # jamflow_core is all of them, for the tests and the benchmarks; jamflow_cli_core what the CLI links.
 # The portable build (JAMFLOW_PORTABLE, cmake/JamflowIsa.cmake) makes the layers once per x86-64 level V as
@@ -58,7 +59,7 @@ target_link_libraries(jamflow_io${V} PUBLIC jamflow_engine${V} PRIVATE ${HDF5_C_
 add_library(jamflow_analysis${V} ${KIND} ${JAMFLOW_ANALYSIS_SOURCES})
 target_link_libraries(jamflow_analysis${V} PUBLIC jamflow_io${V} PRIVATE ZLIB::ZLIB $<BUILD_INTERFACE:jamflow_warnings>)
 
-add_library(jamflow_driver${V} ${KIND} jamflow/run.cpp)
+add_library(jamflow_driver${V} ${KIND} jamflow/run.cpp jamflow/run_schedule.cpp jamflow/simulation.cpp)
 target_link_libraries(jamflow_driver${V} PUBLIC jamflow_analysis${V} PRIVATE $<BUILD_INTERFACE:jamflow_warnings>)
 
 add_library(jamflow_study${V} ${KIND} ${JAMFLOW_STUDY_SOURCES})

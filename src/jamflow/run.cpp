@@ -17,12 +17,12 @@
 #include <unistd.h>
 
 #include "jamflow/analysis/on_the_fly.hpp"
-#include "jamflow/analysis/order_parameters.hpp"
 #include "jamflow/checkpoint.hpp"
 #include "jamflow/errors.hpp"
 #include "jamflow/files.hpp"
 #include "jamflow/interchange.hpp"
 #include "jamflow/observables.hpp"
+#include "jamflow/run_schedule.hpp"
 #include "jamflow/statistics.hpp"
 #include "jamflow/system.hpp"
 #include "jamflow/trajectory.hpp"
@@ -66,8 +66,17 @@ void writeCheckpoint(const RunDirectory& d, System& sys, RunState& state, Append
   state.stream_analysis = nullptr;
 }
 
-// Finds the newest readable checkpoint of a run directory (validated by streaming it); returns its config.
-std::string findCheckpoint(const RunDirectory& d, std::string& used_path) {
+std::string formatDuration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  if (s < 60) return fmt::format("{:.0f}s", s);
+  if (s < 3600) return fmt::format("{:.0f}m{:02.0f}s", std::floor(s / 60), std::fmod(s, 60));
+  return fmt::format("{:.0f}h{:02.0f}m", std::floor(s / 3600), std::fmod(s / 60, 60));
+}
+
+}  // namespace
+
+std::string findRunCheckpoint(const std::string& dir, std::string& used_path) {
+  const RunDirectory d(dir);
   std::string first_error;
   for (const char* name : {"checkpoint.bin", "checkpoint.prev.bin"}) {
     const std::string p = d.path(name);
@@ -83,15 +92,6 @@ std::string findCheckpoint(const RunDirectory& d, std::string& used_path) {
   if (!first_error.empty()) throw InputError(first_error);
   throw InputError(fmt::format("no checkpoint in '{}' to resume from", d.dir()));
 }
-
-std::string formatDuration(double s) {
-  if (!std::isfinite(s) || s < 0) return "?";
-  if (s < 60) return fmt::format("{:.0f}s", s);
-  if (s < 3600) return fmt::format("{:.0f}m{:02.0f}s", std::floor(s / 60), std::fmod(s, 60));
-  return fmt::format("{:.0f}h{:02.0f}m", std::floor(s / 3600), std::fmod(s / 60, 60));
-}
-
-}  // namespace
 
 int runCommand(const RunOptions& opts) {
   if (opts.output_dir.empty()) throw InputError("missing output directory: use -o DIR");
@@ -170,7 +170,7 @@ int runCommand(const RunOptions& opts) {
   RunState state;
   std::string resumed_from;
   if (opts.resume) {
-    findCheckpoint(dir, resumed_from);
+    findRunCheckpoint(dir.dir(), resumed_from);
     deserializeCheckpointFile(resumed_from, sys, state);
     const std::string current = dir.path("checkpoint.bin");
     if (resumed_from != current && fileExists(current)) {
@@ -210,7 +210,7 @@ int runCommand(const RunOptions& opts) {
     } else if (!opts.from_dir.empty()) {
       const RunDirectory from(opts.from_dir);
       std::string used;
-      const Config src = parseConfig(findCheckpoint(from, used), used);
+      const Config src = parseConfig(findRunCheckpoint(from.dir(), used), used);
       if (src.n != cfg.n || src.phi != cfg.phi || src.dispersity != cfg.dispersity)
         throw InputError(fmt::format("--from '{}': its system (n, phi, dispersity) differs from this config",
                                      opts.from_dir));
@@ -238,19 +238,11 @@ int runCommand(const RunOptions& opts) {
     state.config_toml = cfg.toToml();
   }
 
-  const std::int64_t warmup_steps = cfg.stepsForStrain(cfg.warmup_strain);
-  const std::int64_t total_steps = warmup_steps + cfg.stepsForStrain(cfg.strain);
-  const std::int64_t thermo_every = std::max<std::int64_t>(1, cfg.stepsForStrain(cfg.thermo_every));
-  // The ordering monitor (Q6, layering: ~28 ms at N = 80000) on the thermo rows every kOrderStrain of strain, and
-  // never more often than every kOrderMinSteps steps (≤ 1 % of the step time): enough to see ordering, which
-  // takes strain units.
-  constexpr double kOrderStrain = 0.1;
-  constexpr std::int64_t kOrderMinSteps = 2000;
-  const std::int64_t order_wanted = std::max(cfg.stepsForStrain(kOrderStrain), kOrderMinSteps);
-  const std::int64_t order_every = thermo_every * ((order_wanted + thermo_every - 1) / thermo_every);
-  const std::int64_t checkpoint_every = cfg.checkpoint_every > 0 ? std::max<std::int64_t>(1, cfg.stepsForStrain(cfg.checkpoint_every)) : 0;
-  const std::int64_t snapshot_every = cfg.snapshot_every > 0 ? std::max<std::int64_t>(1, cfg.stepsForStrain(cfg.snapshot_every)) : 0;
-  const double run_rate_dt = cfg.rate * cfg.dt;
+  const RunSchedule schedule(cfg);
+  const std::int64_t warmup_steps = schedule.warmup_steps, total_steps = schedule.total_steps;
+  const std::int64_t checkpoint_every = schedule.checkpoint_every,
+                     snapshot_every = schedule.snapshot_every;
+  const double run_rate_dt = schedule.rate_dt;
 
   OnTheFlyAnalysis analysis(cfg, sys);
   if (opts.resume) {
@@ -278,15 +270,8 @@ int runCommand(const RunOptions& opts) {
   std::array<double, kLayers> layers{};
 
   auto sampleNow = [&](const ContactMeasures& m) {
-    const std::int64_t s = sys.stepCount();
-    const bool measuring = s > warmup_steps;
-    ThermoSample ts = measureThermo(sys, m, static_cast<double>(s) * run_rate_dt, measuring, layers);
-    if (s % order_every == 0) {
-      const Particles& p = sys.particles();
-      const analysis::OrderParameters o = analysis::orderParameters(p.x, p.y, p.z, sys.box());
-      ts.q6 = o.q6;
-      ts.layering = o.layering;
-    }
+    const bool measuring = schedule.measuringAt(sys.stepCount());
+    const ThermoSample ts = thermoRow(sys, m, schedule, layers);
     const auto arr = ts.asArray();
     state.samples.insert(state.samples.end(), arr.begin(), arr.end());
     if (measuring) {
@@ -308,7 +293,7 @@ int runCommand(const RunOptions& opts) {
   try {
     while (sys.stepCount() < total_steps) {
       const std::int64_t next = sys.stepCount() + 1;
-      const bool measure = next % thermo_every == 0 || next == total_steps;
+      const bool measure = schedule.thermoAt(next);
       const bool snapshot_now = snapshot_every > 0 && next % snapshot_every == 0;
       const bool checkpoint_now = checkpoint_every > 0 && next % checkpoint_every == 0 && next != total_steps;
       // Only the steps whose state is read complete their closing half kick (system.hpp); the correlators

@@ -32,4 +32,8 @@ struct RunOptions {
 
 int runCommand(const RunOptions& opts);
 
+// The newest readable checkpoint of a run directory (checkpoint.bin, else checkpoint.prev.bin; validated by
+// streaming it): its path in used_path, its config TOML returned. InputError when none is readable.
+std::string findRunCheckpoint(const std::string& dir, std::string& used_path);
+
 }  // namespace jamflow
