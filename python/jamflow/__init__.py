@@ -4,8 +4,8 @@
     sim = jamflow.Simulation(n=2000, phi=0.639, rate=1e-2, seed=1)
     sim.run(strain=0.5)
     sim.thermo()["S"]                      # shear stress of the last thermo row
-    run = jamflow.Run("runs/demo")         # a directory written by `jamflow run`
-    run.thermo["S"], run.vacf()["C_V"]
+    run = jamflow.run("runs/demo", n=2000, rate=1e-2)   # `jamflow run` in-process: a jamflow.Run
+    run.thermo["S"], run.vacf()["C_V"], run.summary["tau"]
     jamflow.analysis.neighbor_pairs(sim.positions, sim.box, cutoff=1.0)
 
 The engine and the analysis functions are the C++ library's own (bound with pybind11, not rewritten); see
@@ -22,13 +22,13 @@ except ImportError as _error:  # the source tree without a build: the readers on
     __version__: str = "unknown"
 
     def __getattr__(name: str):
-        if name in ("Simulation", "NumericalError", "analysis", "version", "build_info"):
+        if name in ("Simulation", "run", "NumericalError", "analysis", "version", "build_info"):
             raise ImportError(f"jamflow.{name} needs the compiled part (pip install --no-build-isolation ./python): "
                               f"{_missing}")
         raise AttributeError(name)
 else:
     from . import analysis
-    from .simulation import NumericalError, Simulation
+    from .simulation import NumericalError, Simulation, run
 
     __version__ = _jamflow.__version__
 
@@ -41,4 +41,4 @@ else:
         return _jamflow.build_info()
 
 
-__all__ = ["Simulation", "Run", "Study", "Box", "analysis", "NumericalError", "version", "build_info", "__version__"]
+__all__ = ["Simulation", "run", "Run", "Study", "Box", "analysis", "NumericalError", "version", "build_info", "__version__"]

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import os
 import tomllib
-from typing import Callable, Mapping, Optional, Union
+from typing import TYPE_CHECKING, Callable, Mapping, Optional, Union
 
 import numpy as np
 
@@ -12,6 +12,8 @@ from .box import Box
 
 NumericalError = _jamflow.NumericalError
 PathLike = Union[str, "os.PathLike[str]"]
+if TYPE_CHECKING:
+    from .files import Run
 
 # Keyword arguments and the config keys they set (every other key: `settings`, e.g. {"run.dt": 0.01}).
 _KEYWORDS = {"n": "system.n", "phi": "system.phi", "seed": "system.seed", "dispersity": "system.dispersity",
@@ -24,6 +26,74 @@ def _value(v: object) -> str:
     if isinstance(v, str):
         return v
     return repr(v)
+
+
+def _overrides(n, phi, rate, seed, dispersity, settings) -> list:
+    """section.key=value overrides of the keyword arguments and `settings` (types checked here, ranges by the
+    engine's config table)."""
+    given = {"n": n, "phi": phi, "rate": rate, "seed": seed, "dispersity": dispersity}
+    for name in ("n", "seed"):
+        v = given[name]
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer))):
+            raise ValueError(f"{name} must be an integer, not {v!r}")
+    for name in ("phi", "rate"):
+        v = given[name]
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float, np.number))):
+            raise ValueError(f"{name} must be a number, not {v!r}")
+    if settings is not None and not isinstance(settings, Mapping):
+        raise ValueError(f"settings must be a mapping of config keys to values, not {type(settings).__name__}")
+    for k, v in given.items():
+        if v is not None and _KEYWORDS[k] in (settings or {}):
+            raise ValueError(f"{k} is given twice: as {k}= and as settings['{_KEYWORDS[k]}']")
+    out = [f"{_KEYWORDS[k]}={_value(v)}" for k, v in given.items() if v is not None]
+    return out + [f"{k}={_value(v)}" for k, v in (settings or {}).items()]
+
+
+class _naming_arguments:
+    """Prefixes the engine's ValueError (which names the config key) with the keyword argument that set it."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, error, tb):
+        if kind is ValueError:
+            names = [k for k, key in _KEYWORDS.items() if key in str(error)]
+            if names:
+                raise ValueError(f"{names[0]}: {error}") from None
+        return False
+
+
+def run(directory: PathLike, n: Optional[int] = None, phi: Optional[float] = None, rate: Optional[float] = None,
+        seed: Optional[int] = None, dispersity: Optional[str] = None, threads: Optional[int] = None, *,
+        config: Optional[PathLike] = None, settings: Optional[Mapping[str, object]] = None,
+        start_from: Optional[PathLike] = None, resume: bool = False, force: bool = False,
+        quiet: bool = True) -> "Run":
+    """``jamflow run -o DIRECTORY …`` in this process: the same engine and the same files (thermo.csv,
+    summary.json, vacf.csv, msd.csv, hr.csv, trajectory.h5, checkpoints), returned as a :class:`Run`.
+
+    Arguments as for :class:`Simulation`; ``start_from`` is ``--from`` (a run directory, a LAMMPS data file or a
+    GSD file), ``resume`` and ``force`` as the CLI's. The GIL is released while it runs. Ctrl-C writes a
+    checkpoint and raises KeyboardInterrupt (continue with ``resume=True``).
+
+    Raises:
+        ValueError: bad input (the message names it; nothing existing is overwritten).
+        NumericalError: the run blew up (the last good checkpoint is kept).
+    """
+    from .files import Run
+
+    overrides = _overrides(n=n, phi=phi, rate=rate, seed=seed, dispersity=dispersity, settings=settings)
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
+        raise ValueError(f"threads must be an integer >= 1, not {threads!r}")
+    with _naming_arguments():
+        rc = _jamflow.run_command(os.fspath(directory), os.fspath(config) if config is not None else "", overrides,
+                                  os.fspath(start_from) if start_from is not None else "", int(threads or 0),
+                                  bool(resume), bool(force), bool(quiet))
+    if rc == 130:
+        raise KeyboardInterrupt(f"jamflow run interrupted: checkpoint written in {os.fspath(directory)}; "
+                                "continue with resume=True")
+    if rc != 0:
+        raise RuntimeError(f"jamflow run stopped with exit code {rc} (signal {rc - 128})")
+    return Run(directory)
 
 
 def _thermo_dtype() -> np.dtype:
@@ -56,26 +126,10 @@ class Simulation:
     def __init__(self, n: Optional[int] = None, phi: Optional[float] = None, rate: Optional[float] = None,
                  seed: Optional[int] = None, dispersity: Optional[str] = None, threads: Optional[int] = None, *,
                  config: Optional[PathLike] = None, settings: Optional[Mapping[str, object]] = None,
-                 quiet: bool = True, _engine: Optional[_jamflow.Simulation] = None) -> None:
-        if _engine is not None:
-            self._sim = _engine
-        else:
-            given = {"n": n, "phi": phi, "rate": rate, "seed": seed, "dispersity": dispersity}
-            for name in ("n", "seed"):
-                v = given[name]
-                if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer))):
-                    raise ValueError(f"{name} must be an integer, not {v!r}")
-            for name in ("phi", "rate"):
-                v = given[name]
-                if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float, np.number))):
-                    raise ValueError(f"{name} must be a number, not {v!r}")
-            overrides = [f"{_KEYWORDS[k]}={_value(v)}" for k, v in given.items() if v is not None]
-            overrides += [f"{k}={_value(v)}" for k, v in (settings or {}).items()]
-            try:
-                self._sim = _jamflow.Simulation(os.fspath(config) if config is not None else "", overrides, quiet)
-            except ValueError as e:
-                names = [k for k, key in _KEYWORDS.items() if key in str(e)]
-                raise ValueError(f"{names[0]}: {e}" if names else str(e)) from None
+                 quiet: bool = True) -> None:
+        overrides = _overrides(n=n, phi=phi, rate=rate, seed=seed, dispersity=dispersity, settings=settings)
+        with _naming_arguments():
+            self._sim = _jamflow.Simulation(os.fspath(config) if config is not None else "", overrides, quiet)
         self.threads = threads
 
     @classmethod
@@ -87,7 +141,10 @@ class Simulation:
     def from_run(cls, directory: PathLike, threads: Optional[int] = None) -> "Simulation":
         """The exact state of a run directory's newest checkpoint, with its thermo rows: stepping on continues as
         ``jamflow run --resume`` would."""
-        return cls(threads=threads, _engine=_jamflow.Simulation.from_run(os.fspath(directory)))
+        self = cls.__new__(cls)
+        self._sim = _jamflow.Simulation.from_run(os.fspath(directory))
+        self.threads = threads
+        return self
 
     # -- stepping ------------------------------------------------------------------------------------------------
     @property
@@ -193,6 +250,7 @@ class Simulation:
         return tomllib.loads(self._sim.config_toml())
 
     def config_toml(self) -> str:
+        """The resolved config as TOML text (config.toml of a run with this config)."""
         return self._sim.config_toml()
 
     def checkpoint(self, directory: PathLike) -> None:

@@ -10,6 +10,8 @@
 
 #include <omp.h>
 
+#include <csignal>
+
 #include <algorithm>
 #include <cstdint>
 #include <string>
@@ -24,6 +26,7 @@
 #include "jamflow/config.hpp"
 #include "jamflow/errors.hpp"
 #include "jamflow/observables.hpp"
+#include "jamflow/run.hpp"
 #include "jamflow/simulation.hpp"
 #include "jamflow/thread_model.hpp"
 #include "version.hpp"  // app/: the version and commit, generated at build time (cmake/GitCommit.cmake)
@@ -104,6 +107,36 @@ PYBIND11_MODULE(_jamflow, m) {
     for (const auto& f : jamflow::kThermoFields) names.emplace_back(f.csv);
     return names;
   }, "The thermo.csv columns, in order.");
+
+  // `jamflow run` in-process: the same function, the same files. Its SIGINT/SIGTERM handlers (checkpoint, then
+  // exit code 130/143) replace Python's for the call and are put back after it.
+  m.def("run_command", [](const std::string& directory, const std::string& config_path,
+                          const std::vector<std::string>& overrides, const std::string& from_dir, int threads,
+                          bool resume, bool force, bool quiet) {
+    jamflow::RunOptions o;
+    o.output_dir = directory;
+    o.config_path = config_path;
+    o.overrides = overrides;
+    o.from_dir = from_dir;
+    o.threads = threads;
+    o.resume = resume;
+    o.force = force;
+    o.quiet = quiet;
+    const auto old_int = std::signal(SIGINT, SIG_DFL), old_term = std::signal(SIGTERM, SIG_DFL);
+    int rc = 0;
+    try {
+      py::gil_scoped_release release;
+      rc = jamflow::runCommand(o);
+    } catch (...) {
+      std::signal(SIGINT, old_int);
+      std::signal(SIGTERM, old_term);
+      throw;
+    }
+    std::signal(SIGINT, old_int);
+    std::signal(SIGTERM, old_term);
+    return rc;
+  }, py::arg("directory"), py::arg("config_path"), py::arg("overrides"), py::arg("from_dir"), py::arg("threads"),
+     py::arg("resume"), py::arg("force"), py::arg("quiet"));
 
   py::class_<Simulation>(m, "Simulation")
       .def(py::init([](const std::string& path, const std::vector<std::string>& overrides, bool quiet) {

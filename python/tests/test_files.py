@@ -69,3 +69,16 @@ def test_study(tmp_path):
         jamflow.Study(tmp_path)
     with pytest.raises(ValueError, match="directory"):
         jamflow.Run(tmp_path)
+
+
+def test_thermo_frame_with_or_without_pandas(cli_run):
+    run = jamflow.Run(cli_run)
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        with pytest.raises(ImportError, match="python3-pandas"):
+            run.thermo_frame()
+        return
+    df = run.thermo_frame()
+    assert list(df.columns) == list(run.thermo.dtype.names)
+    assert np.array_equal(df["S"].to_numpy(), run.thermo["S"])

@@ -135,3 +135,38 @@ def test_help_reads_well():
     for word in ("Args:", "rate", "thermo.csv", "Raises:"):
         assert word in doc
     assert "GIL" in jamflow.Simulation.run.__doc__
+
+
+def test_run_writes_what_the_cli_writes(jamflow_bin, tmp_path):
+    settings = dict(SMALL, **{"output.snapshot_every": 0.1})
+    subprocess.run([jamflow_bin, "run", "-o", str(tmp_path / "cli"), "--quiet", "--threads", "1",
+                    *cli_args(settings)], check=True)
+    run = jamflow.run(tmp_path / "py", threads=2, settings=settings)
+    assert isinstance(run, jamflow.Run)
+    for name in ("thermo.csv", "vacf.csv", "msd.csv", "hr.csv", "config.toml"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+    # timing members differ (as between any two runs: docs/reliability.md)
+    strip = lambda s: {k: v for k, v in s.items() if "seconds" not in k and "ns_per" not in k and k != "threads"}  # noqa: E731
+    assert strip(run.summary) == strip(jamflow.Run(tmp_path / "cli").summary)
+    with pytest.raises(ValueError, match="exists"):
+        jamflow.run(tmp_path / "py", settings=settings)  # an existing run is never overwritten without force
+    assert (tmp_path / "py" / "thermo.csv").read_bytes() == (tmp_path / "cli" / "thermo.csv").read_bytes()
+    with pytest.raises(ValueError, match="rate"):
+        jamflow.run(tmp_path / "bad", n=500, rate=-1.0)
+    with pytest.raises(ValueError, match="rate is given twice"):
+        jamflow.run(tmp_path / "bad", rate=0.2, settings=SMALL)
+    assert not (tmp_path / "bad").exists()
+
+
+def test_run_interrupted_then_resumed(tmp_path):
+    settings = dict(SMALL, **{"system.n": 2000, "output.snapshot_every": 0, "run.strain": 2.0})
+    reference = jamflow.run(tmp_path / "whole", threads=1, settings=settings)
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt, match="resume=True"):
+        jamflow.run(tmp_path / "cut", threads=1, settings=settings)
+    timer.join()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # Python's handler is back
+    jamflow.run(tmp_path / "cut", threads=1, settings=settings, resume=True)
+    assert (tmp_path / "cut" / "thermo.csv").read_bytes() == (tmp_path / "whole" / "thermo.csv").read_bytes()
+    assert reference.thermo["step"][-1] == 1100
