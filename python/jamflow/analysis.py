@@ -4,12 +4,13 @@ Each is the engine's own C++ code (bound, not rewritten), so a frame analysed he
 ``jamflow analyze`` compute from it:
 
 - :func:`min_image`       Lees–Edwards minimum image of separations (``LeesEdwardsBox::minImage``)
+- :func:`wrap`            positions into [0, L)³ through the Lees–Edwards lattice (``LeesEdwardsBox::wrap``)
 - :func:`neighbor_pairs`  pairs closer than a cutoff (the engine's neighbour list, then the minimum image)
 - :func:`mobility`        m_i = exp(−v_i² / ⟨v²⟩) from fluctuation velocities
 - :func:`heterogeneity`   H(r) of δm_i = m_i − ⟨m⟩ over one or more frames, and its lengths ξ and ξ₀
 - :func:`order_parameters` Q6 and the layering order parameter (the ordering guard)
 
-Positions must be wrapped into [0, L)³ (as jamflow writes them); velocities are fluctuation velocities
+Positions must be wrapped into [0, L)³ (as jamflow writes them; :func:`wrap` maps others there); velocities are fluctuation velocities
 v = ṙ − γ̇ (y − L/2) eₓ (jamflow's trajectory.h5 and :attr:`Simulation.velocities` hold those).
 """
 from __future__ import annotations
@@ -41,6 +42,13 @@ def min_image(separations: np.ndarray, box: Box) -> np.ndarray:
     """The Lees–Edwards minimum image of separations r_i − r_j, shape (M, 3) → (M, 3)."""
     b = _box(box)
     return _jamflow.min_image(_n3("separations", separations), b.length, b.strain, b.rate)
+
+
+def wrap(positions: np.ndarray, box: Box) -> np.ndarray:
+    """Positions from anywhere (unwrapped, another code's convention) mapped into [0, L)³ through the Lees–Edwards
+    lattice (a y crossing shifts x by ∓Δ), as the engine wraps its particles; shape (N, 3) → (N, 3)."""
+    b = _box(box)
+    return _jamflow.wrap(_n3("positions", positions), b.length, b.strain, b.rate)
 
 
 def neighbor_pairs(positions: np.ndarray, box: Box, cutoff: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -97,4 +105,4 @@ def heterogeneity(frames: Iterable[Tuple[np.ndarray, np.ndarray, Box]], bin: flo
     return out
 
 
-__all__: Sequence[str] = ["Box", "min_image", "neighbor_pairs", "mobility", "order_parameters", "heterogeneity"]
+__all__: Sequence[str] = ["Box", "min_image", "wrap", "neighbor_pairs", "mobility", "order_parameters", "heterogeneity"]

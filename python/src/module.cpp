@@ -211,6 +211,21 @@ PYBIND11_MODULE(_jamflow, m) {
     return toNumpy(std::move(out), {static_cast<py::ssize_t>(x.size()), 3});
   }, py::arg("separations"), py::arg("length"), py::arg("strain"), py::arg("rate"));
 
+  m.def("wrap", [](const Array& positions, double length, double strain, double rate) {
+    std::vector<double> x, y, z;
+    columns(positions, "positions", x, y, z);
+    const LeesEdwardsBox box = makeBox(length, strain, rate);
+    std::vector<double> out(3 * x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      std::int32_t ix = 0, iy = 0, iz = 0;
+      box.wrapPeculiar(x[i], y[i], z[i], ix, iy, iz);
+      out[3 * i] = x[i];
+      out[3 * i + 1] = y[i];
+      out[3 * i + 2] = z[i];
+    }
+    return toNumpy(std::move(out), {static_cast<py::ssize_t>(x.size()), 3});
+  }, py::arg("positions"), py::arg("length"), py::arg("strain"), py::arg("rate"));
+
   m.def("neighbor_pairs", [](const Array& positions, double length, double strain, double rate, double cutoff) {
     std::vector<double> x, y, z;
     columns(positions, "positions", x, y, z);

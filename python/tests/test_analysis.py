@@ -37,6 +37,17 @@ def test_min_image_agrees_with_the_lees_edwards_rule():
     assert np.allclose(analysis.min_image(d, box), numpy_min_image(d, box), atol=1e-12)
 
 
+def test_wrap_maps_onto_the_same_lattice_point():
+    rng = np.random.default_rng(5)
+    box = analysis.Box(10.0, strain=0.73, rate=0.01)
+    r = rng.uniform(-4, 14, size=(3000, 3))  # within one image in y (min_image shifts y once)
+    w = analysis.wrap(r, box)
+    assert np.all((w >= 0) & (w < box.length))
+    assert np.allclose(analysis.min_image(r - w, box), 0.0, atol=1e-9)
+    inside = rng.uniform(0, 10, size=(100, 3))
+    assert np.array_equal(analysis.wrap(inside, box), inside)
+
+
 def test_neighbor_pairs_are_exactly_the_contacts():
     s = jamflow.Simulation(settings=SMALL)
     s.run(strain=0.37)  # a thermo step, and an offset far from 0
