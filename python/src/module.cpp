@@ -61,6 +61,17 @@ void columns(const Array& a, const char* name, std::vector<double>& x, std::vect
   }
 }
 
+// Columns back into an (N, 3) array.
+py::array_t<double> fromColumns(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& z) {
+  std::vector<double> out(3 * x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    out[3 * i] = x[i];
+    out[3 * i + 1] = y[i];
+    out[3 * i + 2] = z[i];
+  }
+  return toNumpy(std::move(out), {static_cast<py::ssize_t>(x.size()), 3});
+}
+
 LeesEdwardsBox makeBox(double length, double strain, double rate) {
   if (!(length > 0.0)) throw py::value_error("box: length must be > 0");
   LeesEdwardsBox box(length, rate);
@@ -200,30 +211,22 @@ PYBIND11_MODULE(_jamflow, m) {
     std::vector<double> x, y, z;
     columns(d, "separations", x, y, z);
     const LeesEdwardsBox box = makeBox(length, strain, rate);
-    std::vector<double> out(3 * x.size());
     for (std::size_t i = 0; i < x.size(); ++i) {
       double dvx = 0.0;
       box.minImage(x[i], y[i], z[i], dvx);
-      out[3 * i] = x[i];
-      out[3 * i + 1] = y[i];
-      out[3 * i + 2] = z[i];
     }
-    return toNumpy(std::move(out), {static_cast<py::ssize_t>(x.size()), 3});
+    return fromColumns(x, y, z);
   }, py::arg("separations"), py::arg("length"), py::arg("strain"), py::arg("rate"));
 
   m.def("wrap", [](const Array& positions, double length, double strain, double rate) {
     std::vector<double> x, y, z;
     columns(positions, "positions", x, y, z);
     const LeesEdwardsBox box = makeBox(length, strain, rate);
-    std::vector<double> out(3 * x.size());
     for (std::size_t i = 0; i < x.size(); ++i) {
       std::int32_t ix = 0, iy = 0, iz = 0;
       box.wrapPeculiar(x[i], y[i], z[i], ix, iy, iz);
-      out[3 * i] = x[i];
-      out[3 * i + 1] = y[i];
-      out[3 * i + 2] = z[i];
     }
-    return toNumpy(std::move(out), {static_cast<py::ssize_t>(x.size()), 3});
+    return fromColumns(x, y, z);
   }, py::arg("positions"), py::arg("length"), py::arg("strain"), py::arg("rate"));
 
   m.def("neighbor_pairs", [](const Array& positions, double length, double strain, double rate, double cutoff) {
