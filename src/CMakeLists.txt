@@ -17,10 +17,12 @@ file(GLOB JAMFLOW_ANALYSIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}
 file(GLOB JAMFLOW_STUDY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/jamflow/study/*.cpp)
 set(JAMFLOW_LAYERS base engine io analysis driver study)
 set(JAMFLOW_LAYERS ${JAMFLOW_LAYERS} PARENT_SCOPE)  # for cmake/JamflowInstall.cmake
-# Whether this build is a portable one (build_info.cpp reports it).
+# The project version and whether this build is a portable one (build_info.cpp reports both).
+set(_build_info_defs JAMFLOW_VERSION="${PROJECT_VERSION}")
 if(JAMFLOW_PORTABLE)
-  set_source_files_properties(jamflow/build_info.cpp PROPERTIES COMPILE_DEFINITIONS JAMFLOW_PORTABLE_BUILD=1)
+  list(APPEND _build_info_defs JAMFLOW_PORTABLE_BUILD=1)
 endif()
+set_source_files_properties(jamflow/build_info.cpp PROPERTIES COMPILE_DEFINITIONS "${_build_info_defs}")
 
 # The layers, suffix V ("" for the single build), KIND STATIC or OBJECT.
 macro(jamflow_add_layers V KIND)

@@ -51,6 +51,8 @@ BuildInfo buildInfo() {
   return b;
 }
 
+const char* projectVersion() { return JAMFLOW_VERSION; }
+
 std::string describeBuild() {
   const BuildInfo b = buildInfo();
   return fmt::format("{} kernel, {} double{} per vector ({} {}: {})", b.kernel, b.lanes, b.lanes == 1 ? "" : "s",

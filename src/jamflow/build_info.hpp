@@ -18,6 +18,8 @@ struct BuildInfo {
   std::string file;    // the file this code was loaded from (the shared library, or the executable)
 };
 BuildInfo buildInfo();
+// The project version (CMakeLists.txt's project(VERSION)), e.g. "0.1.0": what files record as their creator's.
+const char* projectVersion();
 // One line: "AVX-512 kernel, 8 doubles per vector (x86-64-v4 copy of a portable build: FILE)".
 std::string describeBuild();
 

@@ -12,6 +12,7 @@
 #include <type_traits>
 #include <variant>
 
+#include "jamflow/build_info.hpp"
 #include "jamflow/errors.hpp"
 
 namespace jamflow {
@@ -265,7 +266,7 @@ void TrajectoryWriter::open(const std::string& path, const System& sys, const Co
     attrString(author.id, "name", user && *user ? user : "unknown");
     const Closer creator{group(h5md.id, "creator"), H5Gclose};
     attrString(creator.id, "name", "jamflow");
-    attrString(creator.id, "version", "0.1.0");
+    attrString(creator.id, "version", projectVersion());
     const Closer modules{group(h5md.id, "modules"), H5Gclose};
     const Closer units{group(modules.id, "units"), H5Gclose};
     attrInts(units.id, "version", {1, 0});
