@@ -43,6 +43,8 @@ void accumulateMeasures(ContactMeasures& m, double dx, double dy, double dz, dou
 }
 
 
+constexpr std::uint32_t kPrefetchColumns = 4;
+
 // One kernel for every lane type S (simd.hpp): W particles i per vector, one neighbour column per iteration.
 // Each lane sums its own particle's pair forces in list order, so results do not depend on the thread count.
 template <class S, class Law, bool Measure, bool Kick, bool Uniform>
@@ -103,6 +105,9 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
         const std::uint32_t depth = list.groupNearDepth(g);
         L ax = zero, ay = zero, az = zero;
         for (std::uint32_t kk = 0; kk < depth; ++kk, column += W) {
+          // The partners' records kPrefetchColumns columns ahead, so the gathers below rarely wait for memory.
+          if (kk + kPrefetchColumns < depth)
+            for (unsigned l = 0; l < W; ++l) __builtin_prefetch(&P->x + column[kPrefetchColumns * W + l]);
           const typename S::Records o = S::gather(P, column);
           V dx = S::sub(me.x, o.x), dy = S::sub(me.y, o.y), dz = S::sub(me.z, o.z);
           V dvx = S::sub(me.vx, o.vx);
