@@ -1,6 +1,6 @@
 # Unit, regression and physics tests of the engine (GoogleTest, discovered by CTest).
 #   jamflow_unit_tests     fast checks: box, force law, forces vs reference, neighbour list, config, golden files,
-#                          checkpoints, deferred steps (label "unit"). CTest names "unit.<Suite>.<Test>".
+#                          checkpoints, deferred steps, the in-process Simulation and pairsWithin (label "unit"). CTest names "unit.<Suite>.<Test>".
 #   jamflow_physics_tests  slower dynamical checks (label "physics"): exact two-body collision, momentum conservation, energy
 #                          balance and velocity profile in steady shear. CTest names "unit_physics.<Suite>.<Test>".
 # Tests run with OMP_NUM_THREADS=1 (small systems on a small shared machine run much faster single-threaded);
@@ -18,6 +18,7 @@ add_executable(jamflow_unit_tests
   test_system.cpp
   test_statistics.cpp
   test_interchange.cpp
+  test_simulation.cpp
 )
 target_link_libraries(jamflow_unit_tests PRIVATE jamflow_core ZLIB::ZLIB GTest::gtest_main jamflow_warnings)
 target_compile_definitions(jamflow_unit_tests PRIVATE JAMFLOW_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
