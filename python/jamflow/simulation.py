@@ -49,6 +49,13 @@ def _overrides(n, phi, rate, seed, dispersity, settings) -> list:
     return out + [f"{k}={_value(v)}" for k, v in (settings or {}).items()]
 
 
+def _threads(value: Optional[int]) -> Optional[int]:
+    """A thread count as given (None: the engine's choice), checked."""
+    if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1):
+        raise ValueError(f"threads must be an integer >= 1, not {value!r}")
+    return None if value is None else int(value)
+
+
 class _naming_arguments:
     """Prefixes the engine's ValueError (which names the config key) with the keyword argument that set it."""
 
@@ -82,8 +89,7 @@ def run(directory: PathLike, n: Optional[int] = None, phi: Optional[float] = Non
     from .files import Run
 
     overrides = _overrides(n=n, phi=phi, rate=rate, seed=seed, dispersity=dispersity, settings=settings)
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
-        raise ValueError(f"threads must be an integer >= 1, not {threads!r}")
+    threads = _threads(threads)
     with _naming_arguments():
         rc = _jamflow.run_command(os.fspath(directory), os.fspath(config) if config is not None else "", overrides,
                                   os.fspath(start_from) if start_from is not None else "", int(threads or 0),
@@ -154,11 +160,8 @@ class Simulation:
 
     @threads.setter
     def threads(self, value: Optional[int]) -> None:
-        if value is None:
-            value = _jamflow.useful_threads(self.size)
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"threads must be an integer >= 1, not {value!r}")
-        self._threads = int(value)
+        value = _threads(value)
+        self._threads = _jamflow.useful_threads(self.size) if value is None else value
 
     def run(self, strain: Optional[float] = None, steps: Optional[int] = None,
             progress: Optional[Callable[[int], Optional[bool]]] = None, progress_every: int = 100) -> int:

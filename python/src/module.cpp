@@ -79,6 +79,19 @@ LeesEdwardsBox makeBox(double length, double strain, double rate) {
   return box;
 }
 
+// Puts back the process's SIGINT and SIGTERM handlers (Python's) when it goes out of scope.
+struct SignalHandlersKept {
+  SignalHandlersKept() : sigint(std::signal(SIGINT, SIG_DFL)), sigterm(std::signal(SIGTERM, SIG_DFL)) {}
+  ~SignalHandlersKept() {
+    std::signal(SIGINT, sigint);
+    std::signal(SIGTERM, sigterm);
+  }
+  SignalHandlersKept(const SignalHandlersKept&) = delete;
+  SignalHandlersKept& operator=(const SignalHandlersKept&) = delete;
+  void (*sigint)(int);
+  void (*sigterm)(int);
+};
+
 jamflow::Config makeConfig(const std::string& path, const std::vector<std::string>& overrides) {
   jamflow::Config cfg;
   if (!path.empty()) cfg = jamflow::loadConfigFile(path);
@@ -133,19 +146,9 @@ PYBIND11_MODULE(_jamflow, m) {
     o.resume = resume;
     o.force = force;
     o.quiet = quiet;
-    const auto old_int = std::signal(SIGINT, SIG_DFL), old_term = std::signal(SIGTERM, SIG_DFL);
-    int rc = 0;
-    try {
-      py::gil_scoped_release release;
-      rc = jamflow::runCommand(o);
-    } catch (...) {
-      std::signal(SIGINT, old_int);
-      std::signal(SIGTERM, old_term);
-      throw;
-    }
-    std::signal(SIGINT, old_int);
-    std::signal(SIGTERM, old_term);
-    return rc;
+    const SignalHandlersKept kept;
+    py::gil_scoped_release release;
+    return jamflow::runCommand(o);
   }, py::arg("directory"), py::arg("config_path"), py::arg("overrides"), py::arg("from_dir"), py::arg("threads"),
      py::arg("resume"), py::arg("force"), py::arg("quiet"));
 
@@ -183,12 +186,8 @@ PYBIND11_MODULE(_jamflow, m) {
         return done;
       }, py::arg("steps"), py::arg("progress") = nullptr, py::arg("check_every") = 100)
       .def("rows", [](const Simulation& s) {
-        std::vector<double> flat;
-        for (const auto& r : s.rows()) {
-          const auto a = r.asArray();
-          flat.insert(flat.end(), a.begin(), a.end());
-        }
-        const auto n = static_cast<py::ssize_t>(s.rows().size());
+        std::vector<double> flat = s.samples();
+        const auto n = static_cast<py::ssize_t>(flat.size() / jamflow::ThermoSample::kFields);
         return toNumpy(std::move(flat), {n, jamflow::ThermoSample::kFields});
       })
       .def("thermo_csv", &Simulation::thermoCsv)

@@ -208,9 +208,8 @@ int runCommand(const RunOptions& opts) {
       sys.evaluateForces(false);
       createOutput();
     } else if (!opts.from_dir.empty()) {
-      const RunDirectory from(opts.from_dir);
       std::string used;
-      const Config src = parseConfig(findRunCheckpoint(from.dir(), used), used);
+      const Config src = parseConfig(findRunCheckpoint(opts.from_dir, used), used);
       if (src.n != cfg.n || src.phi != cfg.phi || src.dispersity != cfg.dispersity)
         throw InputError(fmt::format("--from '{}': its system (n, phi, dispersity) differs from this config",
                                      opts.from_dir));
@@ -267,18 +266,8 @@ int runCommand(const RunOptions& opts) {
   const auto progress_every = std::chrono::seconds(progress_tty ? 2 : 30);
   double measured_wall = 0.0;
   std::int64_t measured_steps = 0;
-  std::array<double, kLayers> layers{};
-
   auto sampleNow = [&](const ContactMeasures& m) {
-    const bool measuring = schedule.measuringAt(sys.stepCount());
-    const ThermoSample ts = thermoRow(sys, m, schedule, layers);
-    const auto arr = ts.asArray();
-    state.samples.insert(state.samples.end(), arr.begin(), arr.end());
-    if (measuring) {
-      for (int l = 0; l < kLayers; ++l) state.layer_sum[l] += layers[l];
-      state.layer_samples += 1.0;
-    }
-    thermo.append(ts.csvRow(!state.thermo_without_order));
+    thermo.append(recordThermoRow(sys, m, schedule, state).csvRow(!state.thermo_without_order));
     sys.checkHealth(m.max_overlap);
   };
 

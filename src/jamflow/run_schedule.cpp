@@ -32,4 +32,16 @@ ThermoSample thermoRow(const System& sys, const ContactMeasures& m, const RunSch
   return ts;
 }
 
+ThermoSample recordThermoRow(const System& sys, const ContactMeasures& m, const RunSchedule& schedule, RunState& state) {
+  std::array<double, kLayers> layers{};
+  const ThermoSample ts = thermoRow(sys, m, schedule, layers);
+  const auto arr = ts.asArray();
+  state.samples.insert(state.samples.end(), arr.begin(), arr.end());
+  if (schedule.measuringAt(sys.stepCount())) {
+    for (int l = 0; l < kLayers; ++l) state.layer_sum[l] += layers[l];
+    state.layer_samples += 1.0;
+  }
+  return ts;
+}
+
 }  // namespace jamflow

@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 
+#include "jamflow/checkpoint.hpp"
 #include "jamflow/config.hpp"
 #include "jamflow/forces.hpp"
 #include "jamflow/observables.hpp"
@@ -32,5 +33,9 @@ struct RunSchedule {
 // parameters on the schedule's rows. `layers` receives the layer means of the fluctuation v_x.
 ThermoSample thermoRow(const System& sys, const ContactMeasures& m, const RunSchedule& schedule,
                        std::array<double, kLayers>& layers);
+
+// thermoRow, recorded as a run records it: appended to state.samples and its layer profile added to the measured
+// window's sums. Returns the row (the caller writes it, then runs the health check on m.max_overlap).
+ThermoSample recordThermoRow(const System& sys, const ContactMeasures& m, const RunSchedule& schedule, RunState& state);
 
 }  // namespace jamflow

@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <array>
 #include <filesystem>
 
 #include "jamflow/checkpoint.hpp"
@@ -23,19 +22,10 @@ struct Simulation::Impl {
   Config cfg;
   System sys;
   RunSchedule schedule;
-  RunState state;  // samples, layer sums: what a checkpoint carries
-  std::vector<ThermoSample> rows;
-  std::array<double, kLayers> layers{};
+  RunState state;  // the thermo rows (samples) and layer sums: what a checkpoint carries
 
   void sample(const ContactMeasures& m) {
-    const ThermoSample ts = thermoRow(sys, m, schedule, layers);
-    const auto arr = ts.asArray();
-    state.samples.insert(state.samples.end(), arr.begin(), arr.end());
-    if (schedule.measuringAt(sys.stepCount())) {
-      for (int l = 0; l < kLayers; ++l) state.layer_sum[l] += layers[l];
-      state.layer_samples += 1.0;
-    }
-    rows.push_back(ts);
+    recordThermoRow(sys, m, schedule, state);
     sys.checkHealth(m.max_overlap);
   }
   // Storage indices in increasing particle id (storage order follows the spatial sort).
@@ -75,8 +65,6 @@ std::unique_ptr<Simulation> Simulation::fromRun(const std::string& dir) {
   Impl& m = *s->impl_;
   deserializeCheckpointFile(used, m.sys, m.state);
   std::vector<double>().swap(m.state.analysis);  // the correlators' state: not continued in-process
-  const std::size_t n = m.state.samples.size() / ThermoSample::kFields;
-  for (std::size_t k = 0; k < n; ++k) m.rows.push_back(ThermoSample::fromArray(m.state.samples.data() + k * ThermoSample::kFields));
   return s;
 }
 
@@ -106,12 +94,20 @@ std::int64_t Simulation::run(std::int64_t steps, const std::function<bool(std::i
   return done;
 }
 
-const std::vector<ThermoSample>& Simulation::rows() const { return impl_->rows; }
+const std::vector<double>& Simulation::samples() const { return impl_->state.samples; }
+
+std::vector<ThermoSample> Simulation::rows() const {
+  const std::vector<double>& s = impl_->state.samples;
+  std::vector<ThermoSample> out;
+  for (std::size_t k = 0; k + ThermoSample::kFields <= s.size(); k += ThermoSample::kFields)
+    out.push_back(ThermoSample::fromArray(s.data() + k));
+  return out;
+}
 
 std::string Simulation::thermoCsv() const {
   const bool with_order = !impl_->state.thermo_without_order;
   std::string out = ThermoSample::csvHeader(with_order);
-  for (const ThermoSample& r : impl_->rows) out += r.csvRow(with_order);
+  for (const ThermoSample& r : rows()) out += r.csvRow(with_order);
   return out;
 }
 

@@ -43,7 +43,8 @@ class Simulation {
   std::int64_t run(std::int64_t steps, const std::function<bool(std::int64_t)>& keep_going = {},
                    std::int64_t check_every = 100);
 
-  const std::vector<ThermoSample>& rows() const;
+  std::vector<ThermoSample> rows() const;
+  const std::vector<double>& samples() const;  // the rows' values, ThermoSample::kFields per row, in order
   std::string thermoCsv() const;  // header and rows, as thermo.csv
 
   std::size_t size() const;
