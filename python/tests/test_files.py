@@ -20,8 +20,8 @@ def test_run_reads_every_file(cli_run):
     assert run.summary == json.loads((cli_run / "summary.json").read_text())
     assert run.vacf()["C_V"][0] == 1.0 and run.msd()["msd"][0] == 0.0
     assert run.hr().dtype.names == ("r", "H", "pair_count", "H_err")
-    with pytest.raises(FileNotFoundError):
-        run.sk() if not (cli_run / "sk.csv").exists() else run._file("absent.csv")
+    with pytest.raises(FileNotFoundError, match="not written by this run"):
+        run._file("absent.csv")
 
 
 def test_frames_with_the_lees_edwards_box(cli_run):
