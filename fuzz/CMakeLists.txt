@@ -25,6 +25,14 @@ add_compile_options(-g -O1 ${SAN})
 
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${JAMFLOW_SRC}/jamflow/*.cpp)
 add_library(fuzzcore STATIC ${CORE_SOURCES})
+# build_info.cpp reports the project version; take it from the engine's own project() line, not a second copy.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/../CMakeLists.txt _jamflow_project REGEX "^project\\(jamflow VERSION ")
+string(REGEX REPLACE ".*VERSION ([0-9.]+).*" "\\1" JAMFLOW_PROJECT_VERSION "${_jamflow_project}")
+if(NOT JAMFLOW_PROJECT_VERSION MATCHES "^[0-9]+\\.[0-9]+\\.[0-9]+$")
+  message(FATAL_ERROR "fuzz/: cannot read the project version from ../CMakeLists.txt")
+endif()
+set_source_files_properties(${JAMFLOW_SRC}/jamflow/build_info.cpp PROPERTIES
+  COMPILE_DEFINITIONS JAMFLOW_VERSION="${JAMFLOW_PROJECT_VERSION}")
 target_compile_options(fuzzcore PRIVATE -fsanitize=fuzzer-no-link)
 target_include_directories(fuzzcore PUBLIC ${JAMFLOW_SRC})
 target_include_directories(fuzzcore SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
