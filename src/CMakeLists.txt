@@ -41,6 +41,7 @@ target_link_libraries(jamflow_base${V} PUBLIC fmt::fmt PRIVATE PkgConfig::TOMLPP
 add_library(jamflow_engine${V} ${KIND}
   jamflow/particles.cpp
   jamflow/neighbor_list.cpp
+  jamflow/decomposition.cpp
   jamflow/forces.cpp
   jamflow/work_split.cpp
   jamflow/system.cpp

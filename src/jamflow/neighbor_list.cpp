@@ -30,14 +30,27 @@ inline int wrapIndex(int c, int n) {
 }
 }  // namespace
 
-void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
-  const double L = box.length();
-  ncell_ = static_cast<int>(std::floor(L / listRadius()));
-  if (ncell_ < 3) {
+int NeighborList::cellsPerSide(double box_length, double list_radius) {
+  const int n = static_cast<int>(std::floor(box_length / list_radius));
+  if (n < 3) {
     throw InputError(fmt::format("box length {:.4g} is too small for the neighbour list radius {:.4g} "
                                  "(need L >= 3 x radius: use more particles)",
-                                 L, listRadius()));
+                                 box_length, list_radius));
   }
+  return n;
+}
+
+std::pair<int, int> NeighborList::stencilX(double x, int y_image, const LeesEdwardsBox& box, double list_radius,
+                                           double inv_width) {
+  // A partner one box up in y is imaged at x + Δ, so we look for x_j ≈ x_i − Δ there (and + Δ below).
+  const double xc = x + box.imageShiftX(y_image);
+  return {static_cast<int>(std::floor((xc - list_radius) * inv_width)),
+          static_cast<int>(std::floor((xc + list_radius) * inv_width))};
+}
+
+void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
+  const double L = box.length();
+  ncell_ = cellsPerSide(L, listRadius());
   cell_width_ = L / ncell_;
   const std::size_t n = p.size();
   const std::size_t ncells = static_cast<std::size_t>(ncell_) * ncell_ * ncell_;
@@ -208,10 +221,7 @@ void NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool 
           for (int dyc = -1; dyc <= 1; ++dyc) {
             const int cy_raw = cy0 + dyc;
             const int cy = wrapIndex(cy_raw, nc);
-            // A partner one box up in y is imaged at x + Δ, so we look for x_j ≈ x_i − Δ there (and + Δ below).
-            const double xc = p.x[i] + box.imageShiftX(cy_raw >= nc ? 1 : cy_raw < 0 ? -1 : 0);
-            const int xlo = static_cast<int>(std::floor((xc - r_list) * inv_w));
-            const int xhi = static_cast<int>(std::floor((xc + r_list) * inv_w));
+            const auto [xlo, xhi] = stencilX(p.x[i], cy_raw >= nc ? 1 : cy_raw < 0 ? -1 : 0, box, r_list, inv_w);
             const int first = wrapIndex(xlo, nc);
             const int len = std::min(xhi - xlo + 1, nc);
             const std::size_t row_base = static_cast<std::size_t>(cz * nc + cy) * nc;

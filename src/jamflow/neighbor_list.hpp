@@ -41,6 +41,13 @@ class NeighborList {
   NeighborList(double interaction_range, double skin) : range_(interaction_range), skin_(skin) {}
 
   double listRadius() const { return range_ + skin_; }
+  // The cell grid of a build: floor(L / r_list) cells per side (InputError below 3), each L / n wide.
+  static int cellsPerSide(double box_length, double list_radius);
+  // The x-range of stencil cells [first, last] (unwrapped: may lie outside [0, n)) that holds every partner
+  // within list_radius of a particle at x, in the cell row y_image boxes up (−1, 0 or 1: the Lees–Edwards
+  // image there is shifted by ∓Δ). The list fill and the domain decomposition's halo both use it.
+  static std::pair<int, int> stencilX(double x, int y_image, const LeesEdwardsBox& box, double list_radius,
+                                      double inv_width);
   // 2R when every particle has radius R (noted at each build and by noteRadii; 0 otherwise and after a
   // restore until noted): lets the force kernel use one contact distance, with the same bits.
   double uniformContactDistance() const { return uniform_contact_; }

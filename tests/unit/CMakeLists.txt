@@ -16,6 +16,7 @@ add_executable(jamflow_unit_tests
   test_checkpoint.cpp
   test_work_split.cpp
   test_exact_sum.cpp
+  test_decomposition.cpp
   test_system.cpp
   test_statistics.cpp
   test_interchange.cpp

@@ -1,0 +1,186 @@
+// Domain decomposition geometry against brute force: the processor grid against every factorisation, the
+// ownership tiling, and the halo against every pair within the list radius (and every row of the neighbour
+// list) at offsets across the whole period, for grids that split each axis, including uneven splits.
+#include "jamflow/decomposition.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cctype>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "jamflow/errors.hpp"
+#include "jamflow/neighbor_list.hpp"
+#include "test_util.hpp"
+
+namespace jamflow {
+namespace {
+
+TEST(ProcessorGrid, ChoiceMinimisesTheHaloAmongAllFactorisations) {
+  for (int n : {3, 5, 10, 31}) {
+    for (int ranks = 1; ranks <= 64; ++ranks) {
+      int best = 1 << 30;
+      std::tuple<int, int> best_zy{0, 0};
+      for (int px = 1; px <= ranks; ++px)
+        for (int py = 1; py <= ranks; ++py)
+          for (int pz = 1; pz <= ranks; ++pz)
+            if (px * py * pz == ranks && px <= n && py <= n && pz <= n) {
+              if (px + py + pz < best || (px + py + pz == best && std::tuple(pz, py) > best_zy)) {
+                best = px + py + pz;
+                best_zy = {pz, py};
+              }
+            }
+      if (best == 1 << 30) {
+        EXPECT_THROW(chooseProcessorGrid(ranks, n), InputError) << ranks << " ranks, n " << n;
+        continue;
+      }
+      const ProcessorGrid g = chooseProcessorGrid(ranks, n);
+      EXPECT_EQ(g.ranks(), ranks);
+      EXPECT_EQ(g.dims[0] + g.dims[1] + g.dims[2], best) << ranks << " ranks: " << g.text();
+      EXPECT_EQ(std::tuple(g.dims[2], g.dims[1]), best_zy) << ranks << " ranks: " << g.text();
+    }
+  }
+  EXPECT_EQ(chooseProcessorGrid(1, 10).text(), "1x1x1");
+  EXPECT_EQ(chooseProcessorGrid(2, 10).text(), "1x1x2");
+  EXPECT_EQ(chooseProcessorGrid(4, 10).text(), "1x2x2");
+  EXPECT_EQ(chooseProcessorGrid(8, 10).text(), "2x2x2");
+  EXPECT_EQ(chooseProcessorGrid(12, 10).text(), "2x2x3");
+  EXPECT_EQ(chooseProcessorGrid(7, 10).text(), "1x1x7");
+  EXPECT_THROW(chooseProcessorGrid(7, 5), InputError);  // a prime above the cells per side
+  EXPECT_THROW(chooseProcessorGrid(0, 5), InputError);
+}
+
+TEST(ProcessorGrid, ParseChecksShapeRanksAndCells) {
+  EXPECT_EQ(parseProcessorGrid("2x1x2", 4, 10).text(), "2x1x2");
+  EXPECT_EQ(parseProcessorGrid("3X1X1", 3, 10).text(), "3x1x1");
+  for (const char* bad : {"2x2", "2x1x2x1", "2x1x", "x1x1", "0x1x4", "-1x1x1", "2*1*2", "2x1x2 ", "a"})
+    EXPECT_THROW(parseProcessorGrid(bad, 4, 10), InputError) << bad;
+  EXPECT_THROW(parseProcessorGrid("2x2x2", 4, 10), InputError);   // 8 ranks, not 4
+  EXPECT_THROW(parseProcessorGrid("1x1x11", 11, 10), InputError); // more ranks than cells along z
+}
+
+TEST(Decomposition, EveryCellHasOneOwnerAndRangesTile) {
+  for (const char* shape : {"1x1x1", "3x1x1", "1x4x1", "2x3x1", "3x2x2", "7x1x3"}) {
+    const int n = 10;
+    int ranks = 1;
+    for (char c : std::string(shape)) ranks *= std::isdigit(c) ? c - '0' : 1;
+    const Decomposition d(parseProcessorGrid(shape, ranks, n), n);
+    std::vector<int> owned(static_cast<std::size_t>(ranks), 0);
+    for (int cz = 0; cz < n; ++cz)
+      for (int cy = 0; cy < n; ++cy)
+        for (int cx = 0; cx < n; ++cx) {
+          const int r = d.rankOfCell(cx, cy, cz);
+          ASSERT_GE(r, 0);
+          ASSERT_LT(r, ranks);
+          ++owned[static_cast<std::size_t>(r)];
+          for (int axis = 0; axis < 3; ++axis) {
+            const auto [first, end] = d.ownedRange(r, axis);
+            const int c = axis == 0 ? cx : axis == 1 ? cy : cz;
+            EXPECT_TRUE(first <= c && c < end) << shape << " rank " << r;
+          }
+          EXPECT_EQ(d.rankOfCell(static_cast<std::uint32_t>((cz * n + cy) * n + cx)), r);
+        }
+    // Even splits: the sizes along an axis differ by at most one cell.
+    const auto [lo, hi] = std::minmax_element(owned.begin(), owned.end());
+    const ProcessorGrid& g = d.grid();
+    const int most = ((n + g.dims[0] - 1) / g.dims[0]) * ((n + g.dims[1] - 1) / g.dims[1]) *
+                     ((n + g.dims[2] - 1) / g.dims[2]);
+    const int least = (n / g.dims[0]) * (n / g.dims[1]) * (n / g.dims[2]);
+    EXPECT_LE(*hi, most) << shape;
+    EXPECT_GE(*lo, least) << shape;
+  }
+}
+
+// Every particle within r_list of a particle binned in a rank's cells is binned in that rank's cells or its halo,
+// at offsets that put the sheared images at every alignment with the cells.
+TEST(Decomposition, HaloHoldsEveryPartnerWithinTheListRadius) {
+  const double r_list = 1.3;
+  const std::size_t n_particles = 2500;
+  const double L = test::boxLengthFor(n_particles, 0.64, false);  // 12.6: 9 cells of 1.40
+  const int n = NeighborList::cellsPerSide(L, r_list);
+  ASSERT_EQ(n, 9);
+  const double width = L / n, inv_width = 1.0 / width;
+  std::size_t pairs_checked = 0, across_sheared_face = 0;
+  for (double strain : {0.0, 0.05, 0.111, 0.37, 0.5, 0.5 + 0.5 / n, 0.77, 0.999}) {
+    LeesEdwardsBox box(L, 0.1);
+    box.setStrain(strain);
+    const Particles p = test::randomParticles(n_particles, box, 11 + static_cast<std::uint64_t>(strain * 1000), false, 0.0);
+    std::vector<std::uint32_t> cell(n_particles);
+    for (std::size_t i = 0; i < n_particles; ++i) {
+      const int cx = std::min(static_cast<int>(p.x[i] * inv_width), n - 1);
+      const int cy = std::min(static_cast<int>(p.y[i] * inv_width), n - 1);
+      const int cz = std::min(static_cast<int>(p.z[i] * inv_width), n - 1);
+      cell[i] = static_cast<std::uint32_t>((cz * n + cy) * n + cx);
+    }
+    // Every pair within the list radius (brute force), and the whole system's list at this offset: its rows
+    // are what the ghosts must supply.
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
+    for (std::size_t i = 0; i < n_particles; ++i)
+      for (std::size_t j = 0; j < n_particles; ++j) {
+        if (j == i) continue;
+        double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j], dvx = 0.0;
+        box.minImage(dx, dy, dz, dvx);
+        if (dx * dx + dy * dy + dz * dz >= r_list * r_list) continue;
+        pairs.emplace_back(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j));
+        if (std::abs(p.y[i] - p.y[j]) > 0.5 * L) ++across_sheared_face;
+      }
+    pairs_checked += pairs.size();
+    NeighborList list(1.0, r_list - 1.0);
+    list.buildWithoutSorting(p, box);
+    for (std::size_t i = 0; i < n_particles; ++i)
+      for (std::uint32_t k = 0; k < list.count(i); ++k)
+        pairs.emplace_back(static_cast<std::uint32_t>(i), list.neighbor(i, k));
+    for (const char* shape : {"1x1x1", "2x1x1", "1x2x1", "1x1x2", "3x1x1", "1x3x1", "2x2x1", "4x1x2", "3x3x1", "2x2x2",
+                              "1x9x1", "9x1x1"}) {
+      int ranks = 1;
+      for (char c : std::string(shape)) ranks *= std::isdigit(c) ? c - '0' : 1;
+      const Decomposition d(parseProcessorGrid(shape, ranks, n), n);
+      std::vector<std::vector<char>> reach(static_cast<std::size_t>(ranks),
+                                           std::vector<char>(static_cast<std::size_t>(n) * n * n, 0));
+      for (int r = 0; r < ranks; ++r) {
+        const std::vector<std::uint32_t> halo = d.haloCells(r, box, r_list);
+        ASSERT_TRUE(std::is_sorted(halo.begin(), halo.end()));
+        for (std::uint32_t c : halo) ASSERT_NE(d.rankOfCell(c), r) << "a halo cell is the rank's own";
+        for (std::uint32_t c : halo) reach[static_cast<std::size_t>(r)][c] = 1;
+        if (ranks == 1) {
+          EXPECT_TRUE(halo.empty()) << "one rank: every stencil cell is its own";
+        }
+      }
+      for (const auto& [i, j] : pairs) {
+        const int r = d.rankOfCell(cell[i]);
+        const bool covered = d.rankOfCell(cell[j]) == r || reach[static_cast<std::size_t>(r)][cell[j]] != 0;
+        ASSERT_TRUE(covered) << shape << " strain " << strain << ": partner " << j << " of " << i
+                             << " outside rank " << r << "'s cells and halo";
+      }
+    }
+  }
+  EXPECT_GT(pairs_checked, 100000u);
+  EXPECT_GT(across_sheared_face, 1000u);  // the sheared faces are exercised
+}
+
+// The halo is no larger than it must be where the answer is known: splits along z or y only (x whole) need
+// exactly the two neighbouring layers of n² cells; a split along x gains one extra cell per row across the
+// sheared faces when the offset is not a whole number of cells.
+TEST(Decomposition, HaloSizesOfSimpleGrids) {
+  const double r_list = 1.3, L = 12.6;
+  const int n = NeighborList::cellsPerSide(L, r_list);
+  LeesEdwardsBox box(L, 0.1);
+  box.setStrain(0.123);
+  for (const char* shape : {"1x1x3", "1x3x1"}) {
+    const Decomposition d(parseProcessorGrid(shape, 3, n), n);
+    for (int r = 0; r < 3; ++r) EXPECT_EQ(d.haloCells(r, box, r_list).size(), static_cast<std::size_t>(2 * n * n)) << shape;
+  }
+  const Decomposition dx(parseProcessorGrid("3x1x1", 3, n), n);
+  for (int r = 0; r < 3; ++r) {
+    const std::size_t halo = dx.haloCells(r, box, r_list).size();
+    // Own width 3 of 9: one column each side in every row (2 n² cells); in the rows across the two sheared y
+    // faces the shifted range of 5 or 6 columns may miss the own ones: at most 4 more per z-row and face.
+    EXPECT_GE(halo, static_cast<std::size_t>(2 * n * n)) << r;
+    EXPECT_LE(halo, static_cast<std::size_t>(2 * n * n + 2 * 4 * n)) << r;
+  }
+}
+
+}  // namespace
+}  // namespace jamflow
