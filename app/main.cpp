@@ -29,6 +29,16 @@ void shortOpenMpSpin(char** argv) {
   ::execv("/proc/self/exe", argv);  // returns only on failure: go on with libgomp's default spin
 }
 
+// How many ranks the launcher started (mpirun / mpiexec of Open MPI or MPICH, Slurm's srun), from the
+// variables each sets in every rank's environment; 1 when none is set.
+int launchedRanks() {
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"}) {
+    const char* v = std::getenv(name);
+    if (v && std::atoi(v) > 1) return std::atoi(v);
+  }
+  return 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -73,6 +83,16 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
     std::_Exit(code);
   };
+  // Several ranks would each run the whole state point into the same directory: until the domain
+  // decomposition runs a point over ranks (docs/parallel.md), one line instead.
+  if (const int ranks = launchedRanks(); ranks > 1) {
+    std::fprintf(stderr,
+                 "jamflow: error: started as one of %d MPI ranks, but a state point runs in one process (the "
+                 "decomposition over ranks is not available yet, docs/parallel.md); start jamflow once, with "
+                 "--threads for the cores\n",
+                 ranks);
+    return 2;
+  }
   try {
     if (action) return action();
   } catch (const jamflow::InputError& e) {

@@ -1,0 +1,79 @@
+#!/usr/bin/env python3
+"""jamflow started by an MPI launcher (app/main.cpp: launchedRanks).
+
+  python3 test_mpi_launch.py JAMFLOW_BIN WORK_DIR
+Several ranks must not each run the whole state point into one directory: with OMPI_COMM_WORLD_SIZE, PMI_SIZE
+or SLURM_STEP_NUM_TASKS above 1, `run`, `study` and `analyze` exit 2 with one line naming the rank count and
+create nothing. One rank (a launcher with -np 1, or the variables at 1) runs normally. Where Open MPI's mpirun
+is installed, the same with `mpirun --oversubscribe -np 2` and `-np 1`.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+
+import jfcli
+from jfcli import fast, set_args
+
+CFG = fast(output__snapshot_every=0, run__strain=0.02, run__warmup_strain=0.0)
+
+
+def main():
+    jf, work, _ = jfcli.main_args()
+    work = jfcli.fresh_dir(os.path.join(work, "mpi_launch"))
+    rep = jfcli.Report("mpi_launch")
+    base = {k: v for k, v in os.environ.items() if k not in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS")}
+
+    def refused(cmd, env, ranks):
+        r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+        lines = [l for l in r.stderr.splitlines() if l.startswith("jamflow:")]
+        problems = []
+        if r.returncode != 2:
+            problems.append(f"exit {r.returncode}, expected 2")
+        if len(lines) != 1:
+            problems.append(f"expected one line, stderr {r.stderr.strip()[-300:]!r}")
+        if lines and f"one of {ranks} MPI ranks" not in lines[0]:
+            problems.append(f"the line does not name {ranks} ranks: {lines[0]!r}")
+        return r, problems
+
+    for var in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"):
+        d = os.path.join(work, f"env_{var}")
+        for command in (("run", "-o", d, *set_args(CFG)), ("study", os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "default.toml"), "-o", d + "_study", "--dry-run"),
+                        ("analyze", d)):
+            _, problems = refused(jf.cmd(*command), {**base, var: "4"}, 4)
+            for made in (d, d + "_study"):
+                if os.path.exists(made):
+                    problems.append(f"{made} was created")
+            rep.check(f"{var}.{command[0]}", problems, "exit 2, one line, nothing written")
+    d = os.path.join(work, "one_rank")
+    r = subprocess.run(jf.cmd("run", "-o", d, *set_args(CFG), "--quiet"), env={**base, "OMPI_COMM_WORLD_SIZE": "1"},
+                       capture_output=True, text=True, timeout=300)
+    rep.check("one_rank_env", [] if r.returncode == 0 and os.path.exists(os.path.join(d, "summary.json"))
+              else [f"exit {r.returncode}: {r.stderr.strip()[-300:]}"], "runs normally")
+
+    mpirun = shutil.which("mpirun")
+    if not mpirun:
+        rep.skip("mpirun", "Open MPI's mpirun is not installed")
+        return rep.finish()
+    launch = [mpirun, "--oversubscribe"] + (["--allow-run-as-root"] if os.geteuid() == 0 else [])
+    d2 = os.path.join(work, "mpirun_np2")
+    r = subprocess.run(launch + ["-np", "2"] + [str(a) for a in jf.cmd("run", "-o", d2, *set_args(CFG))], env=base,
+                       capture_output=True, text=True, timeout=120)
+    lines = [l for l in r.stderr.splitlines() if l.startswith("jamflow:")]
+    problems = [] if r.returncode != 0 else ["mpirun exited 0"]
+    if not lines or any("one of 2 MPI ranks" not in l for l in lines):
+        problems.append(f"stderr {r.stderr.strip()[-400:]!r}")
+    if os.path.exists(d2):
+        problems.append("the run directory was created")
+    rep.check("mpirun_np2", problems, f"mpirun exit {r.returncode}, {len(lines)} refusal line(s)")
+    d1 = os.path.join(work, "mpirun_np1")
+    r = subprocess.run(launch + ["-np", "1"] + [str(a) for a in jf.cmd("run", "-o", d1, *set_args(CFG), "--quiet")],
+                       env=base, capture_output=True, text=True, timeout=300)
+    rep.check("mpirun_np1", [] if r.returncode == 0 and os.path.exists(os.path.join(d1, "summary.json"))
+              else [f"exit {r.returncode}: {r.stderr.strip()[-300:]}"], "one rank runs normally")
+    return rep.finish()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
