@@ -6,12 +6,15 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cctype>
 #include <string>
 #include <tuple>
 #include <vector>
 
+#include "jamflow/contact.hpp"
 #include "jamflow/errors.hpp"
+#include "jamflow/forces.hpp"
 #include "jamflow/neighbor_list.hpp"
 #include "test_util.hpp"
 
@@ -179,6 +182,93 @@ TEST(Decomposition, HaloSizesOfSimpleGrids) {
     // faces the shifted range of 5 or 6 columns may miss the own ones: at most 4 more per z-row and face.
     EXPECT_GE(halo, static_cast<std::size_t>(2 * n * n)) << r;
     EXPECT_LE(halo, static_cast<std::size_t>(2 * n * n + 2 * 4 * n)) << r;
+  }
+}
+
+// The design of docs/parallel.md at the core: a rank that holds its own particles and the ghosts of its halo
+// (exact copies), stored in the global order, builds each own particle's row with the same partners in the
+// same order as the whole system's list, so its forces are the same bits, at the build and after the box and
+// the particles have moved on without a new build.
+TEST(Decomposition, OwnRowsAndForcesOfEachRankEqualTheWholeSystems) {
+  const std::size_t n_particles = 3000;
+  const double L = test::boxLengthFor(n_particles, 0.64, false);
+  const HookeDashpot law{1.0, 2.0, false};
+  for (double strain : {0.03, 0.5 + 0.21, 0.96}) {
+    LeesEdwardsBox box(L, 0.1);
+    box.setStrain(strain);
+    Particles p = test::randomParticles(n_particles, box, 99 + static_cast<std::uint64_t>(strain * 100), false, 0.05);
+    NeighborList whole(1.0, 0.3);
+    whole.buildWithoutSorting(p, box);
+    const int n = NeighborList::cellsPerSide(L, whole.listRadius());
+    const double inv_width = n / L;
+    std::vector<std::uint32_t> cell(n_particles);
+    for (std::size_t i = 0; i < n_particles; ++i) {
+      const int cx = std::min(static_cast<int>(p.x[i] * inv_width), n - 1);
+      const int cy = std::min(static_cast<int>(p.y[i] * inv_width), n - 1);
+      const int cz = std::min(static_cast<int>(p.z[i] * inv_width), n - 1);
+      cell[i] = static_cast<std::uint32_t>((cz * n + cy) * n + cx);
+    }
+    const LeesEdwardsBox build_box = box;
+    // Later: the offset has moved and every particle by up to a tenth of the skin (no rebuild due).
+    LeesEdwardsBox later_box = box;
+    later_box.setStrain(strain + 0.004);
+    Particles later = p;
+    std::mt19937_64 rng(5);
+    for (std::size_t i = 0; i < n_particles; ++i) {
+      later.x[i] += 0.03 * test::uniformPM(rng);
+      later.z[i] += 0.03 * test::uniformPM(rng);
+      later.x[i] -= L * std::floor(later.x[i] / L);
+      later.z[i] -= L * std::floor(later.z[i] / L);
+    }
+    computeForces(p, test::velocities(p), whole, build_box, law, false);
+    const std::vector<double> fx_build = p.fx, fz_build = p.fz;
+    computeForces(later, test::velocities(later), whole, later_box, law, false);
+    const std::vector<double> fx_later = later.fx, fy_later = later.fy;
+    for (const char* shape : {"2x1x1", "1x2x1", "1x1x3", "2x2x1", "3x1x2"}) {
+      int ranks = 1;
+      for (char c : std::string(shape)) ranks *= std::isdigit(c) ? c - '0' : 1;
+      const Decomposition d(parseProcessorGrid(shape, ranks, n), n);
+      std::size_t own_total = 0;
+      for (int r = 0; r < ranks; ++r) {
+        std::vector<char> held(static_cast<std::size_t>(n) * n * n, 0);
+        for (std::uint32_t c : d.haloCells(r, build_box, whole.listRadius())) held[c] = 1;
+        // Own and ghost particles, in the global order (here the whole system's storage order).
+        std::vector<std::uint32_t> local;
+        for (std::size_t i = 0; i < n_particles; ++i)
+          if (d.rankOfCell(cell[i]) == r || held[cell[i]]) local.push_back(static_cast<std::uint32_t>(i));
+        auto copyOf = [&](const Particles& from) {
+          Particles q;
+          q.resize(local.size());
+          for (std::size_t k = 0; k < local.size(); ++k) {
+            const std::size_t i = local[k];
+            q.x[k] = from.x[i], q.y[k] = from.y[i], q.z[k] = from.z[i];
+            q.vx[k] = from.vx[i], q.vy[k] = from.vy[i], q.vz[k] = from.vz[i];
+            q.radius[k] = from.radius[i];
+          }
+          return q;
+        };
+        Particles mine = copyOf(p);
+        NeighborList rows(1.0, 0.3);
+        rows.buildWithoutSorting(mine, build_box);
+        computeForces(mine, test::velocities(mine), rows, build_box, law, false);
+        Particles mine_later = copyOf(later);
+        computeForces(mine_later, test::velocities(mine_later), rows, later_box, law, false);
+        for (std::size_t k = 0; k < local.size(); ++k) {
+          const std::size_t i = local[k];
+          if (d.rankOfCell(cell[i]) != r) continue;  // a ghost: its row is not this rank's
+          ++own_total;
+          ASSERT_EQ(rows.count(k), whole.count(i)) << shape << " rank " << r;
+          for (std::uint32_t e = 0; e < rows.count(k); ++e)
+            ASSERT_EQ(local[rows.neighbor(k, e)], whole.neighbor(i, e)) << shape << ": row order";
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(mine.fx[k]), std::bit_cast<std::uint64_t>(fx_build[i])) << shape;
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(mine.fz[k]), std::bit_cast<std::uint64_t>(fz_build[i])) << shape;
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(mine_later.fx[k]), std::bit_cast<std::uint64_t>(fx_later[i]))
+              << shape << ": after the box moved on";
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(mine_later.fy[k]), std::bit_cast<std::uint64_t>(fy_later[i]));
+        }
+      }
+      EXPECT_EQ(own_total, n_particles) << shape << ": every particle has one owner";
+    }
   }
 }
 
