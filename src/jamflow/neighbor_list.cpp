@@ -40,6 +40,13 @@ int NeighborList::cellsPerSide(double box_length, double list_radius) {
   return n;
 }
 
+std::uint32_t NeighborList::cellOf(double x, double y, double z, int n, double inv_width) {
+  const int cx = std::min(static_cast<int>(x * inv_width), n - 1);
+  const int cy = std::min(static_cast<int>(y * inv_width), n - 1);
+  const int cz = std::min(static_cast<int>(z * inv_width), n - 1);
+  return static_cast<std::uint32_t>((cz * n + cy) * n + cx);
+}
+
 std::pair<int, int> NeighborList::stencilX(double x, int y_image, const LeesEdwardsBox& box, double list_radius,
                                            double inv_width) {
   // A partner one box up in y is imaged at x + Δ, so we look for x_j ≈ x_i − Δ there (and + Δ below).
@@ -63,10 +70,7 @@ void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
       throw NumericalError(fmt::format("non-finite position of particle {} at a neighbour-list build; likely cause: "
                                        "run.dt too large for contact.k and shear.rate",
                                        p.id[i]));
-    const int cx = std::min(static_cast<int>(p.x[i] * inv_w), ncell_ - 1);
-    const int cy = std::min(static_cast<int>(p.y[i] * inv_w), ncell_ - 1);
-    const int cz = std::min(static_cast<int>(p.z[i] * inv_w), ncell_ - 1);
-    const auto c = static_cast<std::uint32_t>((cz * ncell_ + cy) * ncell_ + cx);
+    const std::uint32_t c = cellOf(p.x[i], p.y[i], p.z[i], ncell_, inv_w);
     cell_of_[i] = c;
     ++cell_start_[c + 1];
   }

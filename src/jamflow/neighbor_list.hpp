@@ -43,6 +43,8 @@ class NeighborList {
   double listRadius() const { return range_ + skin_; }
   // The cell grid of a build: floor(L / r_list) cells per side (InputError below 3), each L / n wide.
   static int cellsPerSide(double box_length, double list_radius);
+  // The cell of a position in [0, L)^3 (index (cz n + cy) n + cx; the last layer also takes x = L exactly).
+  static std::uint32_t cellOf(double x, double y, double z, int n, double inv_width);
   // The x-range of stencil cells [first, last] (unwrapped: may lie outside [0, n)) that holds every partner
   // within list_radius of a particle at x, in the cell row y_image boxes up (−1, 0 or 1: the Lees–Edwards
   // image there is shifted by ∓Δ). The list fill and the domain decomposition's halo both use it.

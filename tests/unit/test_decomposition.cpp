@@ -21,6 +21,13 @@
 namespace jamflow {
 namespace {
 
+// Each particle's cell, by the neighbour list's binning rule.
+std::vector<std::uint32_t> cellsOf(const Particles& p, int n, double inv_width) {
+  std::vector<std::uint32_t> cell(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) cell[i] = NeighborList::cellOf(p.x[i], p.y[i], p.z[i], n, inv_width);
+  return cell;
+}
+
 TEST(ProcessorGrid, ChoiceMinimisesTheHaloAmongAllFactorisations) {
   for (int n : {3, 5, 10, 31}) {
     for (int ranks = 1; ranks <= 64; ++ranks) {
@@ -110,13 +117,7 @@ TEST(Decomposition, HaloHoldsEveryPartnerWithinTheListRadius) {
     LeesEdwardsBox box(L, 0.1);
     box.setStrain(strain);
     const Particles p = test::randomParticles(n_particles, box, 11 + static_cast<std::uint64_t>(strain * 1000), false, 0.0);
-    std::vector<std::uint32_t> cell(n_particles);
-    for (std::size_t i = 0; i < n_particles; ++i) {
-      const int cx = std::min(static_cast<int>(p.x[i] * inv_width), n - 1);
-      const int cy = std::min(static_cast<int>(p.y[i] * inv_width), n - 1);
-      const int cz = std::min(static_cast<int>(p.z[i] * inv_width), n - 1);
-      cell[i] = static_cast<std::uint32_t>((cz * n + cy) * n + cx);
-    }
+    const std::vector<std::uint32_t> cell = cellsOf(p, n, inv_width);
     // Every pair within the list radius (brute force), and the whole system's list at this offset: its rows
     // are what the ghosts must supply.
     std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
@@ -201,13 +202,7 @@ TEST(Decomposition, OwnRowsAndForcesOfEachRankEqualTheWholeSystems) {
     whole.buildWithoutSorting(p, box);
     const int n = NeighborList::cellsPerSide(L, whole.listRadius());
     const double inv_width = n / L;
-    std::vector<std::uint32_t> cell(n_particles);
-    for (std::size_t i = 0; i < n_particles; ++i) {
-      const int cx = std::min(static_cast<int>(p.x[i] * inv_width), n - 1);
-      const int cy = std::min(static_cast<int>(p.y[i] * inv_width), n - 1);
-      const int cz = std::min(static_cast<int>(p.z[i] * inv_width), n - 1);
-      cell[i] = static_cast<std::uint32_t>((cz * n + cy) * n + cx);
-    }
+    const std::vector<std::uint32_t> cell = cellsOf(p, n, inv_width);
     const LeesEdwardsBox build_box = box;
     // Later: the offset has moved and every particle by up to a tenth of the skin (no rebuild due).
     LeesEdwardsBox later_box = box;
