@@ -25,6 +25,20 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(ZLIB REQUIRED)  # checkpoint CRCs, PNG pictures of the m_i field
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+# MPI (Open MPI from Debian) for the domain decomposition's exchange (src/jamflow/parallel, docs/parallel.md):
+# used when found; a build without it is the same single-process program.
+set(JAMFLOW_MPI AUTO CACHE STRING "Build the MPI parts: AUTO (when MPI is found), ON or OFF")
+set(JAMFLOW_HAVE_MPI OFF)
+if(NOT JAMFLOW_MPI STREQUAL "OFF")
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND)
+    set(JAMFLOW_HAVE_MPI ON)
+  elseif(JAMFLOW_MPI STREQUAL "ON")
+    message(FATAL_ERROR "JAMFLOW_MPI=ON but no MPI was found (apt-get install libopenmpi-dev openmpi-bin)")
+  else()
+    message(STATUS "jamflow: no MPI found (libopenmpi-dev): no MPI parts")
+  endif()
+endif()
 
 add_library(jamflow_warnings INTERFACE)
 target_compile_options(jamflow_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)

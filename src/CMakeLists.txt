@@ -128,3 +128,9 @@ else()
   target_link_libraries(jamflow_cli_core INTERFACE ${JAMFLOW_BASELINE_TARGET})
   target_compile_options(jamflow_cli_core INTERFACE -march=${JAMFLOW_BASELINE_LEVEL})
 endif()
+
+# The MPI exchange of the domain decomposition (docs/parallel.md), for this machine's copy like the tests.
+if(JAMFLOW_HAVE_MPI)
+  add_library(jamflow_mpi STATIC jamflow/parallel/halo_exchange.cpp)
+  target_link_libraries(jamflow_mpi PUBLIC jamflow_core MPI::MPI_CXX PRIVATE jamflow_warnings)
+endif()

@@ -22,3 +22,4 @@ add_subdirectory(install)
 # The library's layers (src/CMakeLists.txt, ARCHITECTURE.md): no include reaches a higher layer.
 add_test(NAME unit.layering COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-layers ${CMAKE_SOURCE_DIR})
 set_tests_properties(unit.layering PROPERTIES LABELS unit TIMEOUT 60)
+add_subdirectory(mpi)

@@ -231,22 +231,11 @@ TEST(Decomposition, OwnRowsAndForcesOfEachRankEqualTheWholeSystems) {
         std::vector<std::uint32_t> local;
         for (std::size_t i = 0; i < n_particles; ++i)
           if (d.rankOfCell(cell[i]) == r || held[cell[i]]) local.push_back(static_cast<std::uint32_t>(i));
-        auto copyOf = [&](const Particles& from) {
-          Particles q;
-          q.resize(local.size());
-          for (std::size_t k = 0; k < local.size(); ++k) {
-            const std::size_t i = local[k];
-            q.x[k] = from.x[i], q.y[k] = from.y[i], q.z[k] = from.z[i];
-            q.vx[k] = from.vx[i], q.vy[k] = from.vy[i], q.vz[k] = from.vz[i];
-            q.radius[k] = from.radius[i];
-          }
-          return q;
-        };
-        Particles mine = copyOf(p);
+        Particles mine = test::subset(p, local);
         NeighborList rows(1.0, 0.3);
         rows.buildWithoutSorting(mine, build_box);
         computeForces(mine, test::velocities(mine), rows, build_box, law, false);
-        Particles mine_later = copyOf(later);
+        Particles mine_later = test::subset(later, local);
         computeForces(mine_later, test::velocities(mine_later), rows, later_box, law, false);
         for (std::size_t k = 0; k < local.size(); ++k) {
           const std::size_t i = local[k];

@@ -46,6 +46,21 @@ inline Particles randomParticles(std::size_t n, const LeesEdwardsBox& box, std::
   return p;
 }
 
+// The particles `which` of `from` (positions, velocities, radii), in that order.
+template <class Index>
+Particles subset(const Particles& from, const std::vector<Index>& which) {
+  Particles q;
+  q.mass = from.mass;
+  q.resize(which.size());
+  for (std::size_t k = 0; k < which.size(); ++k) {
+    const std::size_t i = which[k];
+    q.x[k] = from.x[i], q.y[k] = from.y[i], q.z[k] = from.z[i];
+    q.vx[k] = from.vx[i], q.vy[k] = from.vy[i], q.vz[k] = from.vz[i];
+    q.radius[k] = from.radius[i];
+  }
+  return q;
+}
+
 inline VelocityView velocities(const Particles& p) { return VelocityView{p.vx.data(), p.vy.data(), p.vz.data()}; }
 
 inline double maxAbs(const std::vector<double>& a) {
