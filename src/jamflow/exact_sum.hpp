@@ -1,8 +1,9 @@
 // ExactSum: the exact sum of any doubles, rounded once (to nearest, ties to even) when read.
 //   A finite double is ±m 2^(e−1075) with m < 2^53, i.e. ±m 2^(e−1) units of 2^−1074, so every finite double
 //   is an integer number of units. The accumulator holds that integer as kWords signed 64-bit words of 32
-//   bits each, value = Σ_k w_k 2^(32 k) units; add() splits m 2^(e−1) into three 32-bit chunks and adds them
-//   to three words without carrying (a word absorbs 2^30 chunks before it could overflow), normalize() carries.
+//   bits each, value = Σ_k w_k 2^(32 k) units; add() splits m 2^(e−1) into a 32-bit and a 53-bit part and adds
+//   them to two words without carrying (a word absorbs 2^9 such parts before it could overflow); normalize()
+//   carries.
 // Why: a sum rounded once is independent of the order of its terms, so a global sum over particles or contacts
 // is the same bits for any thread count, storage order or domain decomposition (MPI ranks add their words:
 // integer addition is associative), and more accurate than any ordered double sum. Infinities and NaNs are
@@ -41,21 +42,23 @@ class ExactSum {
     const int position = (biased == 0 ? 1 : biased) - 1;  // of m's lowest bit, in units of 2^-1074
     const int k = position >> 5;
     const int s = position & 31;
-    // m 2^s = c0 + c1 2^32 + c2 2^64 (m < 2^53, s < 32: below 2^85); a negative term adds each chunk negated,
-    // branch-free (mixed signs would mispredict); normalize() sorts out the signs of the words.
-    const std::uint64_t low = m << s, high = (m >> 1) >> (63 - s);
+    // m 2^s = low + high 2^32 with low < 2^32 and high = m >> (32 − s) < 2^53: two words per term (the upper
+    // one takes up to 53 bits, hence a normalize every kNormalizeEvery terms). A negative term adds both parts
+    // negated, branch-free (mixed signs would mispredict); normalize() sorts out the signs of the words.
     const auto sign = static_cast<std::int64_t>(bits) >> 63;  // 0 or −1
-    w_[k] += (static_cast<std::int64_t>(low & 0xffffffffu) ^ sign) - sign;
-    w_[k + 1] += (static_cast<std::int64_t>(low >> 32) ^ sign) - sign;
-    w_[k + 2] += (static_cast<std::int64_t>(high) ^ sign) - sign;
+    const auto low = static_cast<std::int64_t>((m << s) & 0xffffffffu);
+    const auto high = static_cast<std::int64_t>(m >> (32 - s));
+    w_[k] += (low ^ sign) - sign;
+    w_[k + 1] += (high ^ sign) - sign;
     if (++pending_ >= kNormalizeEvery) normalize();
   }
 
   ExactSum& operator+=(const ExactSum& o) {
+    normalize();  // this one's words below 2^32, the other's within its own bound: the sum stays in range
     for (int k = 0; k < kWords; ++k) w_[k] += o.w_[k];
     nonfinite_ += o.nonfinite_;
     has_nonfinite_ = has_nonfinite_ || o.has_nonfinite_;
-    pending_ += o.pending_ + 1;
+    pending_ = o.pending_ + 1;
     if (pending_ >= kNormalizeEvery) normalize();
     return *this;
   }
@@ -74,7 +77,8 @@ class ExactSum {
   }
 
  private:
-  static constexpr std::uint32_t kNormalizeEvery = std::uint32_t{1} << 29;
+  // A word gains less than 2^53 per term: 2^9 terms keep it below 2^62 (and a merge below 2^63).
+  static constexpr std::uint32_t kNormalizeEvery = std::uint32_t{1} << 9;
   std::array<std::int64_t, kWords> w_{};
   std::uint32_t pending_ = 0;  // chunks added to a word since the last normalize (bounds |w_k|)
   bool has_nonfinite_ = false;

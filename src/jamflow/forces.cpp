@@ -9,8 +9,6 @@
 
 #include <omp.h>
 
-#include "jamflow/exact_sum.hpp"
-
 namespace jamflow {
 
 ContactMeasures& ContactMeasures::operator+=(const ContactMeasures& o) {
@@ -74,27 +72,23 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
   const V contact_sq = S::mul(contact, contact);
   const V uniform_r_eff = S::set1(0.25 * list.uniformContactDistance());  // R/2 for R_i = R_j = R
 
-  // Each thread takes a contiguous range of fixed blocks of particles (its share of the split, timed for the
-  // next re-balance). The measures are sums over particles of each particle's own row sum (in list order, so
-  // a function of the particle's row alone), added exactly (ExactSum) and rounded once: the same bits for any
-  // thread count, storage order or decomposition of the particles. The contact count is a sum of halves and
-  // the largest overlap a maximum, both exact in any order.
+  // Reductions in fixed blocks of particles, so the measures too are independent of the thread count; each
+  // thread takes a contiguous range of blocks (its share of the split, timed for the next re-balance).
   constexpr std::size_t kBlockGroups = kForceBlockParticles / W;
-  constexpr int kSummed = 14;  // 6 elastic, 6 dashpot, energy, dissipation
   const std::size_t ngroups = list.groups();
   const std::size_t nblocks = forceBlocks(n);
-  std::array<ExactSum, kSummed> sums{};
-  double contacts = 0.0, max_overlap = 0.0;
+  static thread_local std::vector<ContactMeasures> block_measures;
+  if constexpr (Measure) block_measures.assign(nblocks, ContactMeasures{});
+  ContactMeasures* measures = block_measures.data();
 
 #pragma omp parallel
   {
     const int thread = omp_get_thread_num();
     const double start = split ? omp_get_wtime() : 0.0;
     const auto [first_block, end_block] = WorkSplit::mine(split, nblocks);
-    // Per lane: the row sums of the kSummed measures (reset per group), the contact count, the largest overlap.
-    L acc[16] = {zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero};
-    std::array<ExactSum, Measure ? kSummed : 0> my_sums{};
     for (std::size_t b = first_block; b < end_block; ++b) {
+      // Measure accumulators (per lane): 6 elastic, 6 dashpot, energy, dissipation, contacts, max overlap.
+      L acc[16] = {zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero};
       const std::size_t gend = std::min(ngroups, (b + 1) * kBlockGroups);
       for (std::size_t g = b * kBlockGroups; g < gend; ++g) {
         const std::size_t i0 = g * W;
@@ -155,15 +149,6 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
             acc[15] = S::max(acc[15].v, S::orZero(touching, h.v));
           }
         }
-        if constexpr (Measure) {
-          // Padding lanes (past n) have no contacts: their row sums are zero and add nothing.
-          alignas(64) double row[W];
-          for (int a = 0; a < kSummed; ++a) {
-            S::storeu(row, acc[a].v);
-            for (unsigned l = 0; l < W; ++l) my_sums[static_cast<std::size_t>(a)].add(row[l]);
-            acc[a] = zero;
-          }
-        }
         if (i0 + W <= n) {
           S::storeu(fx + i0, ax.v);
           S::storeu(fy + i0, ay.v);
@@ -190,29 +175,24 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
           }
         }
       }
-    }
-    if constexpr (Measure) {
-      const double my_contacts = S::sum(acc[14].v), my_max = S::maxLane(acc[15].v);
-#pragma omp critical(jamflow_force_measures)
-      {
-        for (int a = 0; a < kSummed; ++a) sums[static_cast<std::size_t>(a)] += my_sums[static_cast<std::size_t>(a)];
-        contacts += my_contacts;
-        max_overlap = std::max(max_overlap, my_max);
+      if constexpr (Measure) {
+        ContactMeasures local;
+        for (int a = 0; a < 6; ++a) {
+          local.elastic[a] = S::sum(acc[a].v);
+          local.dashpot[a] = S::sum(acc[6 + a].v);
+        }
+        local.elastic_energy = S::sum(acc[12].v);
+        local.dissipation = S::sum(acc[13].v);
+        local.contacts = S::sum(acc[14].v);
+        local.max_overlap = S::maxLane(acc[15].v);
+        measures[b] = local;
       }
     }
     if (split) split->addTime(thread, omp_get_wtime() - start);
   }
   ContactMeasures total;
-  if constexpr (Measure) {
-    for (int a = 0; a < 6; ++a) {
-      total.elastic[a] = sums[static_cast<std::size_t>(a)].value();
-      total.dashpot[a] = sums[static_cast<std::size_t>(6 + a)].value();
-    }
-    total.elastic_energy = sums[12].value();
-    total.dissipation = sums[13].value();
-    total.contacts = contacts;
-    total.max_overlap = max_overlap;
-  }
+  if constexpr (Measure)
+    for (std::size_t b = 0; b < nblocks; ++b) total += measures[b];
   return total;
 }
 

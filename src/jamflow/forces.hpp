@@ -10,10 +10,8 @@
 // neighbour column of the list's sliced ELL per iteration, over each row's near prefix, which holds every
 // possible contact) and is branch-free over the neighbours:
 // non-touching pairs are masked, not skipped. The full list visits every pair twice and each particle sums
-// its force in list order: race-free under OpenMP and bit-identical for any thread count. Threads take
-// contiguous ranges of fixed blocks of kForceBlockParticles (work_split.hpp). The measures are exact sums
-// (exact_sum.hpp) of each particle's row sum, so they depend on the rows only, not on how the particles are
-// stored, grouped into vectors or shared among threads (or, later, ranks).
+// its force in list order: race-free under OpenMP and bit-identical for any thread count. Reductions use
+// fixed blocks of kForceBlockParticles; threads take contiguous ranges of blocks (work_split.hpp).
 #pragma once
 
 #include <array>

@@ -6,8 +6,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "jamflow/exact_sum.hpp"
-
 namespace jamflow {
 
 std::array<double, ThermoSample::kFields> ThermoSample::asArray() const {
@@ -58,59 +56,34 @@ ThermoSample measureThermo(const System& sys, const ContactMeasures& c, double r
   const LeesEdwardsBox& box = sys.box();
   const std::size_t n = p.size();
   const double L = box.length();
-  // Every sum over particles is exact (ExactSum, rounded once), so the sample is the same bits for any storage
-  // order, thread count or decomposition of the particles. Threads sum their shares; merging is exact too.
-  std::array<ExactSum, 3> momentum{};
-#pragma omp parallel
-  {
-    std::array<ExactSum, 3> mine{};
-#pragma omp for schedule(static) nowait
-    for (std::size_t i = 0; i < n; ++i) {
-      mine[0].add(sys.fluctuationVx(i));
-      mine[1].add(p.vy[i]);
-      mine[2].add(p.vz[i]);
-    }
-#pragma omp critical(jamflow_thermo_sums)
-    for (int a = 0; a < 3; ++a) momentum[a] += mine[a];
+  double mx = 0, my = 0, mz = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    mx += sys.fluctuationVx(i);
+    my += p.vy[i];
+    mz += p.vz[i];
   }
   const double inv_n = 1.0 / static_cast<double>(n);
-  const double mx = momentum[0].value() * inv_n, my = momentum[1].value() * inv_n, mz = momentum[2].value() * inv_n;
-  std::array<ExactSum, 6> kinetic{};  // xx yy zz xy xz yz
-  std::array<ExactSum, kLayers> layer_sum{};
-  std::array<std::size_t, kLayers> count{};
-#pragma omp parallel
-  {
-    std::array<ExactSum, 6> kin{};
-    std::array<ExactSum, kLayers> sum{};
-    std::array<std::size_t, kLayers> in_layer{};
-#pragma omp for schedule(static) nowait
-    for (std::size_t i = 0; i < n; ++i) {
-      const double ux = sys.fluctuationVx(i) - mx, uy = p.vy[i] - my, uz = p.vz[i] - mz;
-      kin[0].add(ux * ux);
-      kin[1].add(uy * uy);
-      kin[2].add(uz * uz);
-      kin[3].add(ux * uy);
-      kin[4].add(ux * uz);
-      kin[5].add(uy * uz);
-      // Clamped (a non-finite y of a blown-up state lands in layer 0; the health check then reports it).
-      const double f = p.y[i] / L * kLayers;
-      const int layer = f >= 0.0 ? std::min(kLayers - 1, static_cast<int>(std::min(f, double{kLayers}))) : 0;
-      sum[layer].add(ux + mx);
-      ++in_layer[layer];
-    }
-#pragma omp critical(jamflow_thermo_sums)
-    {
-      for (int a = 0; a < 6; ++a) kinetic[a] += kin[a];
-      for (int l = 0; l < kLayers; ++l) {
-        layer_sum[l] += sum[l];
-        count[l] += in_layer[l];
-      }
-    }
+  mx *= inv_n;
+  my *= inv_n;
+  mz *= inv_n;
+  std::array<double, 6> kin{};  // xx yy zz xy xz yz
+  std::array<double, kLayers> sum{};
+  std::array<double, kLayers> count{};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double ux = sys.fluctuationVx(i) - mx, uy = p.vy[i] - my, uz = p.vz[i] - mz;
+    kin[0] += ux * ux;
+    kin[1] += uy * uy;
+    kin[2] += uz * uz;
+    kin[3] += ux * uy;
+    kin[4] += ux * uz;
+    kin[5] += uy * uz;
+    // Clamped (a non-finite y of a blown-up state lands in layer 0; the health check then reports it).
+    const double f = p.y[i] / L * kLayers;
+    const int layer = f >= 0.0 ? std::min(kLayers - 1, static_cast<int>(std::min(f, double{kLayers}))) : 0;
+    sum[layer] += ux + mx;
+    count[layer] += 1.0;
   }
-  std::array<double, 6> kin{};
-  for (int a = 0; a < 6; ++a) kin[a] = kinetic[a].value();
-  for (int l = 0; l < kLayers; ++l)
-    layer_vx[l] = count[l] > 0 ? layer_sum[l].value() / static_cast<double>(count[l]) : 0.0;
+  for (int l = 0; l < kLayers; ++l) layer_vx[l] = count[l] > 0 ? sum[l] / count[l] : 0.0;
   const double V = box.volume();
   const double M = p.mass;
   ThermoSample s{};

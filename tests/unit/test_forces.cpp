@@ -10,7 +10,6 @@
 
 #include "jamflow/forces.hpp"
 #include "jamflow/neighbor_list.hpp"
-#include "jamflow/observables.hpp"
 #include "jamflow/system.hpp"
 #include "test_util.hpp"
 
@@ -283,95 +282,6 @@ TEST(Forces, BitIdenticalForAnyThreadCount) {
     EXPECT_EQ(0, std::memcmp(x_after[t].data(), x_after[0].data(), x_after[0].size() * sizeof(double)))
         << "System::step with " << t + 1 << " threads";
   }
-}
-
-// The measures are an exact sum of each particle's own row sum (forces.cpp): with the same rows (the same
-// partners, as particles, in the same order) they are the same bits however the particles are stored, which
-// is what a domain decomposition changes (each rank stores its own particles, in its own SIMD groups and
-// blocks). Storage is reversed and shuffled here; an ordered double sum over lanes and blocks differed.
-TEST(Forces, MeasuresIndependentOfStorageOrder) {
-  for (bool bi : {false, true}) {
-    Scene s = denseRandom(3000, 0.64, bi, 0.1, 0.37, bi ? 41 : 42);
-    NeighborList nl(bi ? 1.4 : 1.0, 0.3);
-    nl.buildWithoutSorting(s.p, s.box);
-    const HookeDashpot law{1.0, 2.0, false};
-    const ContactMeasures ref = computeForces(s.p, velocities(s.p), nl, s.box, law, true);
-    ASSERT_GT(ref.contacts, 3000.0);
-    const NeighborList::State rows = nl.state();
-    const std::vector<double> ref_fx = s.p.fx;
-    std::mt19937_64 rng(bi ? 3 : 4);
-    for (int trial = 0; trial < 3; ++trial) {
-      const std::size_t n = s.p.size();
-      std::vector<std::uint32_t> order(n);  // new slot k holds old particle order[k]
-      for (std::size_t k = 0; k < n; ++k) order[k] = static_cast<std::uint32_t>(trial == 0 ? n - 1 - k : k);
-      if (trial > 0) std::shuffle(order.begin(), order.end(), rng);
-      std::vector<std::uint32_t> slot(n);
-      for (std::size_t k = 0; k < n; ++k) slot[order[k]] = static_cast<std::uint32_t>(k);
-      Particles q = s.p;
-      std::vector<double> scratch_real;
-      std::vector<std::int64_t> scratch_id;
-      q.permute(order, scratch_real, scratch_id);
-      // The same rows, partner for partner, in the new slots.
-      NeighborList::State moved = rows;
-      for (std::size_t k = 0; k < n; ++k) {
-        const std::size_t old = order[k];
-        moved.count[k] = rows.count[old];
-        for (std::uint32_t e = 0; e < rows.stride; ++e)
-          moved.index[k * rows.stride + e] =
-              e < rows.count[old] ? slot[rows.index[old * rows.stride + e]] : 0;
-      }
-      NeighborList permuted(bi ? 1.4 : 1.0, 0.3);
-      permuted.restore(std::move(moved));
-      permuted.noteRadii(q);
-      const ContactMeasures m = computeForces(q, velocities(q), permuted, s.box, law, true);
-      for (std::size_t k = 0; k < n; ++k)
-        ASSERT_EQ(q.fx[k], ref_fx[order[k]]) << "the force on a particle depends only on its row";
-      EXPECT_EQ(0, std::memcmp(&m.elastic, &ref.elastic, sizeof(ref.elastic))) << "bi=" << bi << " trial " << trial;
-      EXPECT_EQ(0, std::memcmp(&m.dashpot, &ref.dashpot, sizeof(ref.dashpot)));
-      EXPECT_EQ(m.elastic_energy, ref.elastic_energy);
-      EXPECT_EQ(m.dissipation, ref.dissipation);
-      EXPECT_EQ(m.contacts, ref.contacts);
-      EXPECT_EQ(m.max_overlap, ref.max_overlap);
-    }
-  }
-}
-
-// The kinetic sums of a thermo sample (momentum, kinetic tensor, layer profile) are exact sums over particles:
-// the same bits for any storage order and thread count.
-TEST(Observables, KineticSumsIndependentOfStorageOrderAndThreads) {
-  Config cfg;
-  cfg.n = 2500;
-  cfg.phi = 0.62;
-  cfg.rate = 0.1;
-  System sys(cfg);
-  Particles& p = sys.particles();
-  std::mt19937_64 rng(17);
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    p.y[i] = test::uniform01(rng) * sys.box().length();
-    p.vx[i] = sys.box().streamingVelocityX(p.y[i]) + 1e-3 * test::uniformPM(rng);
-    p.vy[i] = 1e-3 * test::uniformPM(rng);
-    p.vz[i] = 1e-3 * test::uniformPM(rng) + 1e-7;  // a net momentum, removed by the sample
-  }
-  const ContactMeasures none{};
-  std::array<double, kLayers> layers_ref{};
-  const ThermoSample ref = measureThermo(sys, none, 0.0, true, layers_ref);
-  const int saved = omp_get_max_threads();
-  std::vector<double> scratch_real;
-  std::vector<std::int64_t> scratch_id;
-  for (int trial = 0; trial < 3; ++trial) {
-    std::vector<std::uint32_t> order(p.size());
-    for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<std::uint32_t>(k);
-    std::shuffle(order.begin(), order.end(), rng);
-    sys.particles().permute(order, scratch_real, scratch_id);
-    omp_set_num_threads(1 + trial);
-    std::array<double, kLayers> layers{};
-    const ThermoSample t = measureThermo(sys, none, 0.0, true, layers);
-    EXPECT_EQ(t.T, ref.T) << "trial " << trial;
-    EXPECT_EQ(t.S_kin, ref.S_kin);
-    EXPECT_EQ(t.P_kin, ref.P_kin);
-    EXPECT_EQ(0, std::memcmp(layers.data(), layers_ref.data(), sizeof(layers)));
-  }
-  omp_set_num_threads(saved);
 }
 
 }  // namespace
