@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
   long mismatches = 0, cases = 0;
-  std::size_t most_ghosts = 0, most_bytes = 0;
+  std::size_t most_ghosts = 0, most_bytes = 0, most_messages = 0;
   const std::size_t n_particles = 3000;
   for (bool bi : {false, true}) {
     const double L = test::boxLengthFor(n_particles, 0.64, bi);
@@ -126,16 +126,18 @@ int main(int argc, char** argv) {
         ++cases;
         most_ghosts = std::max(most_ghosts, halo.ghosts());
         most_bytes = std::max(most_bytes, halo.bytesSent());
+        most_messages = std::max(most_messages, halo.messagesSent());
       }
     }
   }
-  unsigned long g = most_ghosts, b = most_bytes, g_all = 0, b_all = 0;
+  unsigned long g = most_ghosts, b = most_bytes, m = most_messages, g_all = 0, b_all = 0, m_all = 0;
   MPI_Reduce(&g, &g_all, 1, MPI_UNSIGNED_LONG, MPI_MAX, 0, MPI_COMM_WORLD);
   MPI_Reduce(&b, &b_all, 1, MPI_UNSIGNED_LONG, MPI_MAX, 0, MPI_COMM_WORLD);
+  MPI_Reduce(&m, &m_all, 1, MPI_UNSIGNED_LONG, MPI_MAX, 0, MPI_COMM_WORLD);
   if (rank == 0)
     std::printf("halo_exchange: %d rank(s), %ld cases (grids x offsets x mono/bi, N = %zu): %ld mismatches; at most "
-                "%lu ghosts and %lu bytes sent per update on a rank\n",
-                size, cases, n_particles, mismatches, g_all, b_all);
+                "%lu ghosts, %lu bytes and %lu messages sent per update on a rank\n",
+                size, cases, n_particles, mismatches, g_all, b_all, m_all);
   MPI_Finalize();
   return mismatches == 0 ? 0 : 1;
 }

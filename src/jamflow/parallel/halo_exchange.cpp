@@ -12,6 +12,7 @@ namespace jamflow::parallel {
 namespace {
 constexpr int kBuildRecord = 8;   // key, x, y, z, vx, vy, vz, radius (doubles; the key's bits copied)
 constexpr int kUpdateRecord = 6;  // x, y, z, vx, vy, vz
+constexpr int kUpdateTag = 7301;
 
 void exclusiveScan(const std::vector<int>& counts, std::vector<int>& displs, int scale) {
   displs.assign(counts.size(), 0);
@@ -122,6 +123,13 @@ void HaloExchange::build(const Particles& own, const std::vector<std::uint64_t>&
   update_recv_counts_ = scaled(recv_counts_, kUpdateRecord);
   exclusiveScan(send_counts_, update_send_displs_, kUpdateRecord);
   exclusiveScan(recv_counts_, update_recv_displs_, kUpdateRecord);
+  send_partners_.clear();
+  recv_partners_.clear();
+  for (int q = 0; q < size_; ++q) {
+    if (send_counts_[static_cast<std::size_t>(q)] > 0) send_partners_.push_back(q);
+    if (recv_counts_[static_cast<std::size_t>(q)] > 0) recv_partners_.push_back(q);
+  }
+  requests_.resize(send_partners_.size() + recv_partners_.size());
 }
 
 void HaloExchange::update(Particles& local) {
@@ -134,8 +142,19 @@ void HaloExchange::update(Particles& local) {
     r[3] = local.vx[i], r[4] = local.vy[i], r[5] = local.vz[i];
   }
   recv_buffer_.resize(n_recv * kUpdateRecord);
-  MPI_Alltoallv(send_buffer_.data(), update_send_counts_.data(), update_send_displs_.data(), MPI_DOUBLE,
-                recv_buffer_.data(), update_recv_counts_.data(), update_recv_displs_.data(), MPI_DOUBLE, comm_);
+  // Point to point with the ranks that share a halo only (a handful, whatever R is), not a collective over all.
+  std::size_t posted = 0;
+  for (int q : recv_partners_) {
+    const auto u = static_cast<std::size_t>(q);
+    MPI_Irecv(recv_buffer_.data() + update_recv_displs_[u], update_recv_counts_[u], MPI_DOUBLE, q, kUpdateTag, comm_,
+              &requests_[posted++]);
+  }
+  for (int q : send_partners_) {
+    const auto u = static_cast<std::size_t>(q);
+    MPI_Isend(send_buffer_.data() + update_send_displs_[u], update_send_counts_[u], MPI_DOUBLE, q, kUpdateTag, comm_,
+              &requests_[posted++]);
+  }
+  MPI_Waitall(static_cast<int>(posted), requests_.data(), MPI_STATUSES_IGNORE);
   for (std::size_t g = 0; g < n_recv; ++g) {
     const std::uint32_t k = ghost_slot_[g];
     const double* r = recv_buffer_.data() + g * kUpdateRecord;
@@ -143,7 +162,7 @@ void HaloExchange::update(Particles& local) {
     local.vx[k] = r[3], local.vy[k] = r[4], local.vz[k] = r[5];
   }
   bytes_sent_ = n_send * kUpdateRecord * sizeof(double);
-  messages_sent_ = static_cast<std::size_t>(std::count_if(send_counts_.begin(), send_counts_.end(), [](int c) { return c > 0; }));
+  messages_sent_ = send_partners_.size();
 }
 
 }  // namespace jamflow::parallel

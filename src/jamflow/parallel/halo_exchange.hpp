@@ -4,9 +4,10 @@
 //   wrapped position, velocity and radius, with the particle's key (its place in the global storage order).
 //   The rank's local particles are its own and its ghosts merged in key order, so that the list fill sees each
 //   cell's particles in the global order and builds every own row as the whole system would (docs/parallel.md).
-//   Between builds (update()): the same particles, in the same order, send their new positions and velocities.
-// Not a general-purpose exchange yet: all-to-all collectives (fine for tens of ranks; a neighbour-only exchange
-// is the step to hundreds), and the MPI step loop that drives it is still to come.
+//   Between builds (update()): the same particles, in the same order, send their new positions and velocities,
+//   point to point (MPI_Isend / MPI_Irecv) with only the ranks that share a halo.
+// The build's collectives are over all ranks (O(R) per build, not per step); the MPI step loop that drives the
+// exchange is still to come.
 #pragma once
 
 #include <mpi.h>
@@ -45,6 +46,8 @@ class HaloExchange {
   std::vector<int> update_send_counts_, update_send_displs_, update_recv_counts_, update_recv_displs_;  // doubles
   std::vector<std::uint32_t> ghost_slot_;  // local index of each received ghost, in receive order
   std::vector<double> send_buffer_, recv_buffer_;
+  std::vector<int> send_partners_, recv_partners_;  // the ranks with something to send to / receive from
+  std::vector<MPI_Request> requests_;                // one per partner of an update
   std::size_t bytes_sent_ = 0, messages_sent_ = 0;
 };
 
