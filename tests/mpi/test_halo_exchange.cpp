@@ -18,36 +18,19 @@
 #include "jamflow/neighbor_list.hpp"
 #include "jamflow/parallel/halo_exchange.hpp"
 #include "../unit/test_util.hpp"
+#include "mpi_test_util.hpp"
 
 using namespace jamflow;
 
 namespace {
 
-// A displacement in [−a, a) that depends on the particle's key only (splitmix64).
+// A displacement in [−a, a) that depends on the particle's key only.
 double kick(std::uint64_t key, int axis, double a) {
-  std::uint64_t z = key * 3 + static_cast<std::uint64_t>(axis) + 0x9e3779b97f4a7c15ull;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  z ^= z >> 31;
-  return a * (2.0 * static_cast<double>(z >> 11) * 0x1.0p-53 - 1.0);
+  return a * test::hashedUniformPM(key * 3 + static_cast<std::uint64_t>(axis));
 }
 
 void moveOn(Particles& p, std::size_t i, std::uint64_t key, double L) {
-  p.x[i] += kick(key, 0, 0.03);
-  p.z[i] += kick(key, 2, 0.03);
-  p.x[i] -= L * std::floor(p.x[i] / L);
-  p.z[i] -= L * std::floor(p.z[i] / L);
-}
-
-std::vector<ProcessorGrid> gridsFor(int ranks, int n) {
-  std::vector<ProcessorGrid> grids{chooseProcessorGrid(ranks, n)};
-  for (int px = 1; px <= ranks; ++px)
-    for (int py = 1; px * py <= ranks; ++py)
-      if (ranks % (px * py) == 0) {
-        const ProcessorGrid g{{px, py, ranks / (px * py)}};
-        if (g.text() != grids.front().text() && g.dims[2] <= n && px <= n && py <= n) grids.push_back(g);
-      }
-  return grids;
+  test::moveXZ(p, i, kick(key, 0, 0.03), kick(key, 2, 0.03), L);
 }
 
 }  // namespace
@@ -79,7 +62,7 @@ int main(int argc, char** argv) {
       computeForces(whole_later, test::velocities(whole_later), whole_list, later_box, law, false);
 
       const int n = NeighborList::cellsPerSide(L, whole_list.listRadius());
-      for (const ProcessorGrid& grid : gridsFor(size, n)) {
+      for (const ProcessorGrid& grid : test::gridsFor(size, n)) {
         const Decomposition d(grid, n);
         // This rank's own particles.
         Particles own;

@@ -1,0 +1,108 @@
+// Migration at a list build: particles to the owners of their cells, new keys in the global order (migration.hpp).
+#include "jamflow/parallel/migration.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <numeric>
+
+#include "jamflow/neighbor_list.hpp"
+
+namespace jamflow::parallel {
+
+namespace {
+// A particle as doubles: its 16 real arrays, 3 image counts, id, key (the integers' bits copied).
+constexpr std::size_t kReals = 16;
+constexpr std::size_t kRecord = kReals + 3 + 2;
+
+template <class T>
+double bitsAsDouble(T v) {
+  static_assert(sizeof(T) <= sizeof(double));
+  double d = 0.0;
+  std::memcpy(&d, &v, sizeof(T));
+  return d;
+}
+template <class T>
+T doubleAsBits(double d) {
+  T v{};
+  std::memcpy(&v, &d, sizeof(T));
+  return v;
+}
+}  // namespace
+
+void migrate(MPI_Comm comm, const Decomposition& decomposition, const LeesEdwardsBox& box, Particles& own,
+             std::vector<std::uint64_t>& keys) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  const auto usize = static_cast<std::size_t>(size);
+  const int n = decomposition.cellsPerSide();
+  const double inv_width = n / box.length();
+  const std::size_t count = own.size();
+  std::vector<int> destination(count);
+  std::vector<int> send_counts(usize, 0), recv_counts(usize, 0);
+  for (std::size_t i = 0; i < count; ++i) {
+    destination[i] = decomposition.rankOfCell(NeighborList::cellOf(own.x[i], own.y[i], own.z[i], n, inv_width));
+    ++send_counts[static_cast<std::size_t>(destination[i])];
+  }
+  MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm);
+  std::vector<int> send_displs(usize, 0), recv_displs(usize, 0);
+  for (std::size_t q = 1; q < usize; ++q) {
+    send_displs[q] = send_displs[q - 1] + send_counts[q - 1];
+    recv_displs[q] = recv_displs[q - 1] + recv_counts[q - 1];
+  }
+  const std::size_t incoming = static_cast<std::size_t>(recv_displs[usize - 1] + recv_counts[usize - 1]);
+
+  // Pack by destination, each destination's particles in their old key order (they are stored in it).
+  std::vector<double> send(count * kRecord), recv(incoming * kRecord);
+  std::vector<int> at(send_displs);
+  const auto reals = own.realArrays();
+  const auto ints = own.intArrays();
+  for (std::size_t i = 0; i < count; ++i) {
+    double* r = send.data() + static_cast<std::size_t>(at[static_cast<std::size_t>(destination[i])]++) * kRecord;
+    for (std::size_t a = 0; a < kReals; ++a) r[a] = (*reals[a])[i];
+    for (std::size_t a = 0; a < 3; ++a) r[kReals + a] = bitsAsDouble((*ints[a])[i]);
+    r[kReals + 3] = bitsAsDouble(own.id[i]);
+    r[kReals + 4] = bitsAsDouble(keys[i]);
+  }
+  for (std::size_t q = 0; q < usize; ++q) {
+    send_counts[q] *= static_cast<int>(kRecord);
+    send_displs[q] *= static_cast<int>(kRecord);
+    recv_counts[q] *= static_cast<int>(kRecord);
+    recv_displs[q] *= static_cast<int>(kRecord);
+  }
+  MPI_Alltoallv(send.data(), send_counts.data(), send_displs.data(), MPI_DOUBLE, recv.data(), recv_counts.data(),
+                recv_displs.data(), MPI_DOUBLE, comm);
+
+  // The new global order restricted to this rank: by (cell, old key), as the single-process counting sort.
+  std::vector<std::uint32_t> cell(incoming);
+  std::vector<std::uint64_t> old_key(incoming);
+  for (std::size_t k = 0; k < incoming; ++k) {
+    const double* r = recv.data() + k * kRecord;
+    cell[k] = NeighborList::cellOf(r[0], r[1], r[2], n, inv_width);
+    old_key[k] = doubleAsBits<std::uint64_t>(r[kReals + 4]);
+  }
+  std::vector<std::uint32_t> order(incoming);
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return cell[a] != cell[b] ? cell[a] < cell[b] : old_key[a] < old_key[b];
+  });
+  const double mass = own.mass;
+  own = Particles();
+  own.mass = mass;
+  own.resize(incoming);
+  keys.resize(incoming);
+  const auto new_reals = own.realArrays();
+  const auto new_ints = own.intArrays();
+  std::uint32_t in_cell = 0;
+  for (std::size_t k = 0; k < incoming; ++k) {
+    const std::uint32_t e = order[k];
+    const double* r = recv.data() + static_cast<std::size_t>(e) * kRecord;
+    for (std::size_t a = 0; a < kReals; ++a) (*new_reals[a])[k] = r[a];
+    for (std::size_t a = 0; a < 3; ++a) (*new_ints[a])[k] = doubleAsBits<std::int32_t>(r[kReals + a]);
+    own.id[k] = doubleAsBits<std::int64_t>(r[kReals + 3]);
+    in_cell = k > 0 && cell[order[k - 1]] == cell[e] ? in_cell + 1 : 0;
+    keys[k] = (static_cast<std::uint64_t>(cell[e]) << 32) | in_cell;
+  }
+}
+
+}  // namespace jamflow::parallel
