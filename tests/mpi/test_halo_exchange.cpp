@@ -42,7 +42,8 @@ int main(int argc, char** argv) {
   MPI_Comm_size(MPI_COMM_WORLD, &size);
   long mismatches = 0, cases = 0;
   std::size_t most_ghosts = 0, most_bytes = 0, most_messages = 0;
-  const std::size_t n_particles = 3000;
+  // N (default 3000; e.g. 80000 to measure the halo of the paper's size: bench/RESULTS.md).
+  const std::size_t n_particles = argc > 1 ? static_cast<std::size_t>(std::stoul(argv[1])) : 3000;
   for (bool bi : {false, true}) {
     const double L = test::boxLengthFor(n_particles, 0.64, bi);
     const double range = bi ? 1.4 : 1.0;
