@@ -41,7 +41,6 @@ class Decomposition {
   int rankOfCell(std::uint32_t cell) const;
   // The rank's own cells along axis d: [first, end).
   std::array<int, 2> ownedRange(int rank, int axis) const;
-  bool owns(int rank, std::uint32_t cell) const { return rankOfCell(cell) == rank; }
   // The halo of `rank` at the box's current offset for list radius r_list: linear cell indices, ascending.
   std::vector<std::uint32_t> haloCells(int rank, const LeesEdwardsBox& box, double list_radius) const;
 

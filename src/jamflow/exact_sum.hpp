@@ -7,9 +7,10 @@
 // Why: a sum rounded once is independent of the order of its terms, so a global sum over particles or contacts
 // is the same bits for any thread count, storage order or domain decomposition (MPI ranks add their words:
 // integer addition is associative), and more accurate than any ordered double sum. Infinities and NaNs are
-// summed apart and returned as such. Cost: a few ns per add (the force kernel adds once per particle and
-// measure on the steps that measure). No library in Debian offers a long accumulator (MPFR's mpfr_sum needs
-// the terms in memory and is ~30× slower per term).
+// summed apart and returned as such. Cost: 8–11 ns per term on the development VM (13 interleaved
+// accumulators), about 20× a double sum, which is why the single-process engine does not use it
+// (bench/RESULTS.md, ninth session); it is for the reductions over ranks (docs/parallel.md). Debian has no
+// long-accumulator library; MPFR's mpfr_sum needs the terms in memory at once.
 #pragma once
 
 #include <array>

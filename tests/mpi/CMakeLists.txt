@@ -1,10 +1,10 @@
 # MPI tests (label mpi; docs/parallel.md): the halo exchange and the migration under mpirun at 1–4 ranks, oversubscribed (these
 # machines have 2 cores), one OpenMP thread per rank. Built where MPI is (JAMFLOW_HAVE_MPI).
 if(JAMFLOW_HAVE_MPI)
-  add_executable(jamflow_mpi_tests test_halo_exchange.cpp)
-  target_link_libraries(jamflow_mpi_tests PRIVATE jamflow_mpi jamflow_warnings)
-  add_executable(jamflow_mpi_migration_tests test_migration.cpp)
-  target_link_libraries(jamflow_mpi_migration_tests PRIVATE jamflow_mpi jamflow_warnings)
+  foreach(name halo_exchange migration)
+    add_executable(jamflow_mpi_${name}_test test_${name}.cpp)
+    target_link_libraries(jamflow_mpi_${name}_test PRIVATE jamflow_mpi jamflow_warnings)
+  endforeach()
   jamflow_scaled_timeout(MPI_TIMEOUT 120)
   set(MPI_TEST_ENV "OMP_NUM_THREADS=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
   if(JAMFLOW_SANITIZE)
@@ -14,13 +14,10 @@ if(JAMFLOW_HAVE_MPI)
     list(APPEND MPI_TEST_ENV "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0:strict_string_checks=1:check_initialization_order=1")
   endif()
   foreach(r 1 2 3 4)
-    foreach(t halo_exchange:jamflow_mpi_tests migration:jamflow_mpi_migration_tests)
-      string(REPLACE ":" ";" t "${t}")
-      list(GET t 0 name)
-      list(GET t 1 exe)
+    foreach(name halo_exchange migration)
       add_test(NAME mpi.${name}.np${r}
                COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${r} ${MPIEXEC_PREFLAGS}
-                       $<TARGET_FILE:${exe}> ${MPIEXEC_POSTFLAGS})
+                       $<TARGET_FILE:jamflow_mpi_${name}_test> ${MPIEXEC_POSTFLAGS})
       # Open MPI: allow more ranks than cores, and root (CI containers run as root).
       set_tests_properties(mpi.${name}.np${r} PROPERTIES LABELS mpi TIMEOUT ${MPI_TIMEOUT}
         ENVIRONMENT "${MPI_TEST_ENV}")

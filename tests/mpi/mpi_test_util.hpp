@@ -5,12 +5,27 @@
 #include <cstdint>
 #include <vector>
 
+#include <mpi.h>
+
 #include <cmath>
 
 #include "jamflow/decomposition.hpp"
 #include "jamflow/particles.hpp"
 
 namespace jamflow::test {
+
+// MPI_Init for the test's lifetime, with this rank and the world's size.
+struct MpiSession {
+  int rank = 0, size = 1;
+  MpiSession(int& argc, char**& argv) {
+    MPI_Init(&argc, &argv);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+  }
+  ~MpiSession() { MPI_Finalize(); }
+  MpiSession(const MpiSession&) = delete;
+  MpiSession& operator=(const MpiSession&) = delete;
+};
 
 // The grid chooseProcessorGrid picks for R, then every other factorisation px × py × pz = R that fits n cells.
 inline std::vector<ProcessorGrid> gridsFor(int ranks, int n) {

@@ -36,10 +36,8 @@ void moveOn(Particles& p, std::size_t i, std::uint64_t key, double L) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
-  int rank = 0, size = 1;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  const test::MpiSession mpi(argc, argv);
+  const int rank = mpi.rank, size = mpi.size;
   long mismatches = 0, cases = 0;
   std::size_t most_ghosts = 0, most_bytes = 0, most_messages = 0;
   // N (default 3000; e.g. 80000 to measure the halo of the paper's size: bench/RESULTS.md).
@@ -122,6 +120,5 @@ int main(int argc, char** argv) {
     std::printf("halo_exchange: %d rank(s), %ld cases (grids x offsets x mono/bi, N = %zu): %ld mismatches; at most "
                 "%lu ghosts, %lu bytes and %lu messages sent per update on a rank\n",
                 size, cases, n_particles, mismatches, g_all, b_all, m_all);
-  MPI_Finalize();
   return mismatches == 0 ? 0 : 1;
 }

@@ -36,10 +36,8 @@ void moveAll(Particles& p, int round, double L) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
-  int rank = 0, size = 1;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  const test::MpiSession mpi(argc, argv);
+  const int rank = mpi.rank, size = mpi.size;
   const std::size_t n_particles = 3000;
   const int rounds = 4;
   const double L = test::boxLengthFor(n_particles, 0.64, false);
@@ -121,6 +119,5 @@ int main(int argc, char** argv) {
     std::printf("migration: %d rank(s), %ld builds (grids x %d rounds, N = %zu): %ld mismatches against the single "
                 "process's storage order\n",
                 size, cases, rounds, n_particles, mismatches);
-  MPI_Finalize();
   return mismatches == 0 ? 0 : 1;
 }

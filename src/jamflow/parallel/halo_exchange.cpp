@@ -2,10 +2,10 @@
 #include "jamflow/parallel/halo_exchange.hpp"
 
 #include <algorithm>
-#include <cstring>
 #include <numeric>
 
 #include "jamflow/neighbor_list.hpp"
+#include "jamflow/parallel/records.hpp"
 
 namespace jamflow::parallel {
 
@@ -13,17 +13,6 @@ namespace {
 constexpr int kBuildRecord = 8;   // key, x, y, z, vx, vy, vz, radius (doubles; the key's bits copied)
 constexpr int kUpdateRecord = 6;  // x, y, z, vx, vy, vz
 constexpr int kUpdateTag = 7301;
-
-void exclusiveScan(const std::vector<int>& counts, std::vector<int>& displs, int scale) {
-  displs.assign(counts.size(), 0);
-  for (std::size_t q = 1; q < counts.size(); ++q) displs[q] = displs[q - 1] + counts[q - 1] * scale;
-}
-
-std::vector<int> scaled(const std::vector<int>& counts, int scale) {
-  std::vector<int> s(counts);
-  for (int& c : s) c *= scale;
-  return s;
-}
 }  // namespace
 
 HaloExchange::HaloExchange(MPI_Comm comm, const Decomposition& decomposition)
@@ -54,37 +43,27 @@ void HaloExchange::build(const Particles& own, const std::vector<std::uint64_t>&
   }
   send_counts_.assign(usize, 0);
   for (std::size_t q = 0; q < usize; ++q) send_counts_[q] = static_cast<int>(send_own[q].size());
-  recv_counts_.assign(usize, 0);
-  MPI_Alltoall(send_counts_.data(), 1, MPI_INT, recv_counts_.data(), 1, MPI_INT, comm_);
   const std::size_t n_send = static_cast<std::size_t>(std::accumulate(send_counts_.begin(), send_counts_.end(), 0));
-  const std::size_t n_recv = static_cast<std::size_t>(std::accumulate(recv_counts_.begin(), recv_counts_.end(), 0));
-
   send_buffer_.resize(n_send * kBuildRecord);
   std::size_t at = 0;
   for (std::size_t q = 0; q < usize; ++q)
     for (std::uint32_t i : send_own[q]) {
       double* r = send_buffer_.data() + at * kBuildRecord;
-      std::memcpy(&r[0], &own_keys[i], sizeof(double));
+      r[0] = bitsAsDouble(own_keys[i]);
       r[1] = own.x[i], r[2] = own.y[i], r[3] = own.z[i];
       r[4] = own.vx[i], r[5] = own.vy[i], r[6] = own.vz[i];
       r[7] = own.radius[i];
       ++at;
     }
-  recv_buffer_.resize(n_recv * kBuildRecord);
-  {
-    std::vector<int> sc = scaled(send_counts_, kBuildRecord), rc = scaled(recv_counts_, kBuildRecord), sd, rd;
-    exclusiveScan(send_counts_, sd, kBuildRecord);
-    exclusiveScan(recv_counts_, rd, kBuildRecord);
-    MPI_Alltoallv(send_buffer_.data(), sc.data(), sd.data(), MPI_DOUBLE, recv_buffer_.data(), rc.data(), rd.data(),
-                  MPI_DOUBLE, comm_);
-  }
+  exchangeRecords(comm_, kBuildRecord, send_buffer_, send_counts_, recv_counts_, recv_buffer_);
+  const std::size_t n_recv = recv_buffer_.size() / kBuildRecord;
 
   // Own and ghosts merged in key order: entry k < n_own is own particle k, else ghost k − n_own. (A cell's
   // particles all come from its one owner, which sends them in key order, so the list's stable binning would
   // see each cell in the global order anyway; the merge also makes the local order the global one.)
   std::vector<std::uint64_t> key(n_own + n_recv);
   for (std::size_t i = 0; i < n_own; ++i) key[i] = own_keys[i];
-  for (std::size_t g = 0; g < n_recv; ++g) std::memcpy(&key[n_own + g], &recv_buffer_[g * kBuildRecord], sizeof(double));
+  for (std::size_t g = 0; g < n_recv; ++g) key[n_own + g] = doubleAsBits<std::uint64_t>(recv_buffer_[g * kBuildRecord]);
   std::vector<std::uint32_t> order(key.size());
   std::iota(order.begin(), order.end(), 0u);
   std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });

@@ -2,10 +2,10 @@
 #include "jamflow/parallel/migration.hpp"
 
 #include <algorithm>
-#include <cstring>
 #include <numeric>
 
 #include "jamflow/neighbor_list.hpp"
+#include "jamflow/parallel/records.hpp"
 
 namespace jamflow::parallel {
 
@@ -13,20 +13,6 @@ namespace {
 // A particle as doubles: its 16 real arrays, 3 image counts, id, key (the integers' bits copied).
 constexpr std::size_t kReals = 16;
 constexpr std::size_t kRecord = kReals + 3 + 2;
-
-template <class T>
-double bitsAsDouble(T v) {
-  static_assert(sizeof(T) <= sizeof(double));
-  double d = 0.0;
-  std::memcpy(&d, &v, sizeof(T));
-  return d;
-}
-template <class T>
-T doubleAsBits(double d) {
-  T v{};
-  std::memcpy(&v, &d, sizeof(T));
-  return v;
-}
 }  // namespace
 
 void migrate(MPI_Comm comm, const Decomposition& decomposition, const LeesEdwardsBox& box, Particles& own,
@@ -39,22 +25,15 @@ void migrate(MPI_Comm comm, const Decomposition& decomposition, const LeesEdward
   const double inv_width = n / box.length();
   const std::size_t count = own.size();
   std::vector<int> destination(count);
-  std::vector<int> send_counts(usize, 0), recv_counts(usize, 0);
+  std::vector<int> send_counts(usize, 0), recv_counts;
   for (std::size_t i = 0; i < count; ++i) {
     destination[i] = decomposition.rankOfCell(NeighborList::cellOf(own.x[i], own.y[i], own.z[i], n, inv_width));
     ++send_counts[static_cast<std::size_t>(destination[i])];
   }
-  MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm);
-  std::vector<int> send_displs(usize, 0), recv_displs(usize, 0);
-  for (std::size_t q = 1; q < usize; ++q) {
-    send_displs[q] = send_displs[q - 1] + send_counts[q - 1];
-    recv_displs[q] = recv_displs[q - 1] + recv_counts[q - 1];
-  }
-  const std::size_t incoming = static_cast<std::size_t>(recv_displs[usize - 1] + recv_counts[usize - 1]);
-
   // Pack by destination, each destination's particles in their old key order (they are stored in it).
-  std::vector<double> send(count * kRecord), recv(incoming * kRecord);
-  std::vector<int> at(send_displs);
+  std::vector<int> at;
+  exclusiveScan(send_counts, at, 1);
+  std::vector<double> send(count * kRecord), recv;
   const auto reals = own.realArrays();
   const auto ints = own.intArrays();
   for (std::size_t i = 0; i < count; ++i) {
@@ -64,14 +43,8 @@ void migrate(MPI_Comm comm, const Decomposition& decomposition, const LeesEdward
     r[kReals + 3] = bitsAsDouble(own.id[i]);
     r[kReals + 4] = bitsAsDouble(keys[i]);
   }
-  for (std::size_t q = 0; q < usize; ++q) {
-    send_counts[q] *= static_cast<int>(kRecord);
-    send_displs[q] *= static_cast<int>(kRecord);
-    recv_counts[q] *= static_cast<int>(kRecord);
-    recv_displs[q] *= static_cast<int>(kRecord);
-  }
-  MPI_Alltoallv(send.data(), send_counts.data(), send_displs.data(), MPI_DOUBLE, recv.data(), recv_counts.data(),
-                recv_displs.data(), MPI_DOUBLE, comm);
+  exchangeRecords(comm, static_cast<int>(kRecord), send, send_counts, recv_counts, recv);
+  const std::size_t incoming = recv.size() / kRecord;
 
   // The new global order restricted to this rank: by (cell, old key), as the single-process counting sort.
   std::vector<std::uint32_t> cell(incoming);

@@ -1,0 +1,57 @@
+// Records of doubles between all ranks, as the halo build and the migration send them.
+//   A record is `width` doubles (integers travel as their bits: bitsAsDouble / doubleAsBits); rank q's
+//   records are contiguous in the send buffer, in the order of q. exchangeRecords sends the counts
+//   (MPI_Alltoall), then the records (MPI_Alltoallv), and fills recv_counts (records from each rank) and recv
+//   (their records, rank by rank).
+#pragma once
+
+#include <mpi.h>
+
+#include <cstring>
+#include <vector>
+
+namespace jamflow::parallel {
+
+template <class T>
+double bitsAsDouble(T v) {
+  static_assert(sizeof(T) <= sizeof(double));
+  double d = 0.0;
+  std::memcpy(&d, &v, sizeof(T));
+  return d;
+}
+
+template <class T>
+T doubleAsBits(double d) {
+  T v{};
+  std::memcpy(&v, &d, sizeof(T));
+  return v;
+}
+
+// displs[q] = scale × (counts[0] + … + counts[q − 1]).
+inline void exclusiveScan(const std::vector<int>& counts, std::vector<int>& displs, int scale) {
+  displs.assign(counts.size(), 0);
+  for (std::size_t q = 1; q < counts.size(); ++q) displs[q] = displs[q - 1] + counts[q - 1] * scale;
+}
+
+inline std::vector<int> scaled(const std::vector<int>& counts, int scale) {
+  std::vector<int> s(counts);
+  for (int& c : s) c *= scale;
+  return s;
+}
+
+inline void exchangeRecords(MPI_Comm comm, int width, const std::vector<double>& send, const std::vector<int>& send_counts,
+                            std::vector<int>& recv_counts, std::vector<double>& recv) {
+  recv_counts.assign(send_counts.size(), 0);
+  MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm);
+  std::vector<int> send_displs, recv_displs;
+  exclusiveScan(send_counts, send_displs, width);
+  exclusiveScan(recv_counts, recv_displs, width);
+  const std::vector<int> send_doubles = scaled(send_counts, width), recv_doubles = scaled(recv_counts, width);
+  recv.resize(recv_counts.empty() ? 0
+                                  : static_cast<std::size_t>(recv_displs.back()) +
+                                        static_cast<std::size_t>(recv_doubles.back()));
+  MPI_Alltoallv(send.data(), send_doubles.data(), send_displs.data(), MPI_DOUBLE, recv.data(), recv_doubles.data(),
+                recv_displs.data(), MPI_DOUBLE, comm);
+}
+
+}  // namespace jamflow::parallel
