@@ -160,8 +160,10 @@ def test_run_writes_what_the_cli_writes(jamflow_bin, tmp_path):
 
 def test_run_interrupted_then_resumed(tmp_path):
     settings = dict(SMALL, **{"system.n": 2000, "output.snapshot_every": 0, "run.strain": 2.0})
+    started = time.monotonic()
     reference = jamflow.run(tmp_path / "whole", threads=1, settings=settings)
-    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    # The interrupt lands a third of the way through the same run, however fast this machine is.
+    timer = threading.Timer((time.monotonic() - started) / 3, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
     with pytest.raises(KeyboardInterrupt, match="resume=True"):
         jamflow.run(tmp_path / "cut", threads=1, settings=settings)

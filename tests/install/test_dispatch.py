@@ -4,7 +4,8 @@
   python3 test_dispatch.py JAMFLOW_BIN WORK_DIR "x86-64-v2;x86-64-v3;x86-64-v4"
 The third argument is the build's JAMFLOW_PORTABLE_LEVELS (the baseline first).
 - `jamflow --version` names the library copy of the widest level this CPU supports, judged from /proc/cpuinfo
-  with the x86-64 psABI's feature lists (not from the loader), loaded from lib/glibc-hwcaps/<level>/ (the
+  with the x86-64 psABI's feature lists (not from the loader; only LZCNT, which some virtual machines do not
+  list, is taken from the loader's own report when every other x86-64-v3 feature is listed), loaded from lib/glibc-hwcaps/<level>/ (the
   baseline from lib/).
 - Each narrower copy is forced in turn by masking a feature of the levels above it in GLIBC_TUNABLES
   (glibc.cpu.hwcaps=-AVX512F, ...); the baseline also by LD_LIBRARY_PATH naming a folder that holds only the
@@ -42,6 +43,34 @@ def cpu_flags():
             if line.startswith("flags"):
                 return set(line.split(":", 1)[1].split())
     return set()
+
+
+def loader_supported():
+    """The levels the dynamic loader itself finds supported ("ld.so --help"), or None where it does not say."""
+    for ld in ("/lib64/ld-linux-x86-64.so.2", "/lib/x86_64-linux-gnu/ld-linux-x86-64.so.2"):
+        try:
+            out = subprocess.run([ld, "--help"], capture_output=True, text=True, timeout=30).stdout
+        except (OSError, subprocess.SubprocessError):
+            continue
+        found = re.findall(r"^\s+(x86-64-v\d) \(supported", out, re.M)
+        if "glibc-hwcaps" in out:
+            return set(found)
+    return None
+
+
+def with_hidden_lzcnt(flags):
+    """Some virtual machines run CPUs with LZCNT but do not list it ("abm") in /proc/cpuinfo; glibc reads
+    CPUID instead. Only that one flag is taken from the loader, and only when every other x86-64-v3 feature is
+    listed: the levels are still judged from the feature lists, so a copy loaded for a level the listed
+    features rule out fails the test."""
+    if "abm" in flags or not (V3 - {"abm"}) <= flags:
+        return flags
+    by_loader = loader_supported()
+    if by_loader is not None and "x86-64-v3" in by_loader:
+        print("note: /proc/cpuinfo does not list abm (LZCNT); the loader (ld.so --help) finds x86-64-v3 "
+              "supported, so LZCNT is taken as present", flush=True)
+        return flags | {"abm"}
+    return flags
 
 
 def loaded(jf, env):
@@ -89,7 +118,7 @@ def main():
     levels = [l for l in rest[0].split(";") if l] if rest else []
     work = jfcli.fresh_dir(os.path.join(work, "dispatch"))
     rep = jfcli.Report("dispatch")
-    flags = cpu_flags()
+    flags = with_hidden_lzcnt(cpu_flags())
     if not levels or not flags:
         print("SKIP: no levels given or no CPU flags in /proc/cpuinfo", flush=True)
         return jfcli.SKIP
