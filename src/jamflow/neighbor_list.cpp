@@ -99,9 +99,9 @@ void NeighborList::build(Particles& p, const LeesEdwardsBox& box) {
   ++builds_;
 }
 
-void NeighborList::buildWithoutSorting(const Particles& p, const LeesEdwardsBox& box) {
+void NeighborList::buildWithoutSorting(const Particles& p, const LeesEdwardsBox& box, const char* rows_for) {
   binParticles(p, box);
-  fillList(p, box, false);
+  fillList(p, box, false, rows_for);
   build_strain_ = box.strain();
   ++builds_;
 }
@@ -112,7 +112,6 @@ void NeighborList::resizeGroups(std::size_t n) {
   group_depth_.resize(ngroups);
   group_slab_.resize(ngroups);
   group_start_.resize(ngroups);
-  group_columns_.resize(ngroups);
   lane_count_.assign(ngroups * kLanes, 0);
 }
 
@@ -133,12 +132,7 @@ void NeighborList::writeGroup(std::vector<std::uint32_t>& slab, std::size_t& use
   used = need;
 }
 
-void NeighborList::pointGroups() {
-  for (std::size_t g = 0; g < group_depth_.size(); ++g)
-    group_columns_[g] = slabs_[group_slab_[g]].data() + group_start_[g];
-}
-
-void NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool sorted) {
+void NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool sorted, const char* rows_for) {
   using S = simd::Lanes;
   using V = S::V;
   using M = S::M;
@@ -199,6 +193,10 @@ void NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool 
       for (unsigned l = 0; l < kLanes; ++l) {
         const std::size_t i = g * kLanes + l;
         if (i >= n) break;
+        if (rows_for != nullptr && rows_for[i] == 0) {
+          lane_count_[i] = 0;
+          continue;
+        }
         std::uint32_t* row = rows + l * kRow;
         std::uint32_t m = 0;
         const V xi = S::set1(p.x[i]), yi = S::set1(p.y[i]), zi = S::set1(p.z[i]);
@@ -248,7 +246,6 @@ void NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool 
         "collapsed, most likely because dt is too large or the initial overlaps were not relaxed",
         kMaxNeighbors, r_list));
   }
-  pointGroups();
   resetNear();
 }
 
@@ -313,7 +310,6 @@ void NeighborList::restore(double build_strain, std::uint64_t builds, const std:
     writeGroup(slabs_[0], used, g, rows.data(), stride);
     group_slab_[g] = 0;
   }
-  pointGroups();
   resetNear();
 }
 
@@ -364,7 +360,7 @@ void NeighborList::partitionNear(const KernelParticle* P, const LeesEdwardsBox& 
     const auto [first_block, end_block] = WorkSplit::mine(split, nblocks);
     const std::size_t g_end = std::min(ngroups, end_block * kBlockGroups);
     for (std::size_t g = first_block * kBlockGroups; g < g_end; ++g) {
-      std::uint32_t* column = group_columns_[g];
+      std::uint32_t* column = slabs_[group_slab_[g]].data() + group_start_[g];
       const std::uint32_t depth = group_depth_[g];
       const std::uint32_t* counts = lane_count_.data() + g * kLanes;
       std::uint32_t self[kLanes];

@@ -59,14 +59,16 @@ class NeighborList {
   // Sort particles spatially and rebuild the list. Throws NumericalError if a particle has more than
   // kMaxNeighbors neighbours (a blown-up state).
   void build(Particles& p, const LeesEdwardsBox& box);
-  // Build without reordering the particles (used by tests and after restoring a checkpoint).
-  void buildWithoutSorting(const Particles& p, const LeesEdwardsBox& box);
+  // Build without reordering the particles (used by tests and after restoring a checkpoint). With `rows_for`,
+  // only particles i with rows_for[i] != 0 get rows (the others count 0 neighbours): a rank of a domain
+  // decomposition lists its own particles, whose partners may be ghosts.
+  void buildWithoutSorting(const Particles& p, const LeesEdwardsBox& box, const char* rows_for = nullptr);
 
   bool needsRebuild(double max_nonaffine_displacement_sq, const LeesEdwardsBox& box) const;
 
   // The k-th neighbour of particle i (k < count(i)), as a particle index.
   std::uint32_t neighbor(std::size_t i, std::uint32_t k) const {
-    return group_columns_[i / kLanes][k * kLanes + i % kLanes] / kRecordStride;
+    return groupOffsets(i / kLanes)[k * kLanes + i % kLanes] / kRecordStride;
   }
   std::uint32_t count(std::size_t i) const { return lane_count_[i]; }
   std::size_t size() const { return n_; }
@@ -78,7 +80,8 @@ class NeighborList {
   // depth × kLanes entries, column-major: element k * kLanes + l is lane l's k-th neighbour j, stored as
   // kRecordStride × j (its record's offset in doubles in the kernel's packed array).
   static constexpr std::uint32_t kRecordStride = sizeof(KernelParticle) / sizeof(double);
-  const std::uint32_t* groupOffsets(std::size_t g) const { return group_columns_[g]; }
+  // (Found from the slab and the start, not stored as a pointer: a copied list then reads its own slabs.)
+  const std::uint32_t* groupOffsets(std::size_t g) const { return slabs_[group_slab_[g]].data() + group_start_[g]; }
   // kLanes counts (0 for lanes past the last particle).
   const std::uint32_t* laneCounts(std::size_t g) const { return lane_count_.data() + g * kLanes; }
   // The near prefix: its depth and per-lane counts (see above); all contacts are within it.
@@ -142,12 +145,11 @@ class NeighborList {
 
  private:
   void binParticles(const Particles& p, const LeesEdwardsBox& box);
-  void fillList(const Particles& p, const LeesEdwardsBox& box, bool sorted);
+  void fillList(const Particles& p, const LeesEdwardsBox& box, bool sorted, const char* rows_for = nullptr);
   void resizeGroups(std::size_t n);
   // Append group g (rows: kLanes rows of row_stride entries, counts in lane_count_) to a slab.
   void writeGroup(std::vector<std::uint32_t>& slab, std::size_t& used, std::size_t g, const std::uint32_t* rows,
                   std::size_t row_stride);
-  void pointGroups();  // group_columns_ from group_slab_ / group_start_ (after every slab has its final size)
 
   double range_ = 1.0;
   double uniform_contact_ = 0.0;
@@ -168,7 +170,6 @@ class NeighborList {
   bool slabs_restored_ = false;  // slab 0 holds a whole restored list (touched): freed at the next build
   std::vector<std::uint16_t> group_slab_;          // which slab holds group g
   std::vector<std::size_t> group_start_;           // where in it
-  std::vector<std::uint32_t*> group_columns_;
   std::vector<std::uint32_t> group_near_depth_;
   std::vector<std::uint32_t> lane_near_;
   NearFilter near_filter_;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <random>
 #include <set>
 #include <vector>
@@ -161,6 +162,33 @@ TEST(NeighborList, BuildWithSortingPermutesConsistently) {
   // Sorted: storage order follows cells, so consecutive particles are close in z (the slowest cell index).
   const double w = L / std::floor(L / nl.listRadius());
   for (std::size_t k = 1; k < n; ++k) EXPECT_GE(std::floor(p.z[k] / w), std::floor(p.z[k - 1] / w));
+}
+
+// A copy is a list of its own: re-partitioning it leaves the original's rows alone, and it stays valid after
+// the original is gone (a System copied for a comparison or a domain holds such copies).
+TEST(NeighborList, CopyOwnsItsRows) {
+  const std::size_t n = 900;
+  const double L = test::boxLengthFor(n, 0.6, false);
+  LeesEdwardsBox box(L, 0.1);
+  Particles p = test::randomParticles(n, box, 5, false, 0.1);
+  auto original = std::make_unique<NeighborList>(1.0, 0.3);
+  original->build(p, box);
+  auto rows = [](const NeighborList& nl) {
+    std::vector<std::uint32_t> r;
+    for (std::size_t i = 0; i < nl.size(); ++i)
+      for (std::uint32_t k = 0; k < nl.count(i); ++k) r.push_back(nl.neighbor(i, k));
+    return r;
+  };
+  const std::vector<std::uint32_t> before = rows(*original);
+  NeighborList copy = *original;
+  std::vector<KernelParticle> packed(n);
+  for (std::size_t i = 0; i < n; ++i) packed[i] = {p.x[i], p.y[i], p.z[i], p.radius[i], 0.0, 0.0, 0.0, 0.0};
+  copy.partitionNear(packed.data(), box);  // reorders the copy's rows (near partners first)
+  EXPECT_EQ(rows(*original), before);
+  const std::vector<std::uint32_t> partitioned = rows(copy);
+  EXPECT_NE(partitioned, before);  // the partition did reorder something
+  original.reset();
+  EXPECT_EQ(rows(copy), partitioned);
 }
 
 TEST(NeighborList, RebuildCriterion) {
