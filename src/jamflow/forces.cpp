@@ -158,20 +158,20 @@ ContactMeasures forceKernel(const KernelParticle* __restrict P, std::size_t n, P
             S::storeu(vy + i0, (S::loadu(vy + i0) + kick_v * ay).v);
             S::storeu(vz + i0, (S::loadu(vz + i0) + kick_v * az).v);
           }
-        } else {  // the last, partial group
-          alignas(64) double t[3][W];
+        } else {  // the last, partial group: the kick is the vector expression too (the same bits in any lane)
+          alignas(64) double t[6][W] = {};
+          for (std::size_t i = i0; i < n; ++i) t[3][i - i0] = vx[i], t[4][i - i0] = vy[i], t[5][i - i0] = vz[i];
           S::storeu(t[0], ax.v);
           S::storeu(t[1], ay.v);
           S::storeu(t[2], az.v);
+          if constexpr (Kick) {
+            S::storeu(t[3], (S::loadu(t[3]) + kick_v * ax).v);
+            S::storeu(t[4], (S::loadu(t[4]) + kick_v * ay).v);
+            S::storeu(t[5], (S::loadu(t[5]) + kick_v * az).v);
+          }
           for (std::size_t i = i0; i < n; ++i) {
-            fx[i] = t[0][i - i0];
-            fy[i] = t[1][i - i0];
-            fz[i] = t[2][i - i0];
-            if constexpr (Kick) {
-              vx[i] += kick * fx[i];
-              vy[i] += kick * fy[i];
-              vz[i] += kick * fz[i];
-            }
+            fx[i] = t[0][i - i0], fy[i] = t[1][i - i0], fz[i] = t[2][i - i0];
+            vx[i] = t[3][i - i0], vy[i] = t[4][i - i0], vz[i] = t[5][i - i0];
           }
         }
       }

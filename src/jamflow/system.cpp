@@ -152,8 +152,21 @@ void System::relaxOverlaps(bool quiet) {
 }
 
 void System::rebuildList() {
-  list_.build(p_, box_);
+  if (domain_ != nullptr) {
+    domain_->rebuild(p_, list_, box_);  // the particles change: the records follow
+    packed_.resize(p_.size());
+    packed_stale_ = true;
+  } else {
+    list_.build(p_, box_);
+  }
   for (auto* a : {&p_.dx_nl, &p_.dy_nl, &p_.dz_nl}) std::fill(a->begin(), a->end(), 0.0);
+}
+
+void System::setDomain(Domain* domain) {
+  settle();
+  domain_ = domain;
+  packed_.resize(p_.size());
+  packed_stale_ = true;
 }
 
 ContactMeasures System::evaluateForces(bool measure) {
@@ -161,7 +174,9 @@ ContactMeasures System::evaluateForces(bool measure) {
   if (list_.builds() == 0) rebuildList();
   packState(0.0);
   if (list_.needsNearPartition(box_)) partitionNear();
-  return computeForcesPacked(packed_, p_, list_, box_, law_, measure, 0.0);
+  const ContactMeasures m = computeForcesPacked(packed_, p_, list_, box_, law_, measure, 0.0);
+  if (domain_ != nullptr) domain_->refreshGhosts(p_, false);
+  return m;
 }
 
 void System::packState(double half_dt) {
@@ -303,11 +318,38 @@ System::DriftMaxima System::drift(double dt) {
     max_disp2 = std::max(max_disp2, L::maxLane(local));
     max_step2 = std::max(max_step2, L::maxLane(local_step));
   }
-  for (std::size_t i = nvec * L::W; i < n; ++i) {
-    double local = 0.0, local_step = 0.0;
-    driftLanes<simd::Scalar, Sllod, KickPending, WritePositions>(a, i, box_, dt, inv_m, kick, local, local_step);
-    max_disp2 = std::max(max_disp2, local);
-    max_step2 = std::max(max_step2, local_step);
+  if (const std::size_t first = nvec * L::W; first < n) {
+    // The last, partial vector through the same vector code, in copies padded with the last particle: a
+    // particle's bits must not depend on whether it sits in the partial vector (it does in one process and
+    // not on a rank of a decomposition), and scalar code may contract a·b + c into fused operations
+    // differently from vector code.
+    struct Tail {
+      alignas(64) double v[15][L::W];  // the arrays of DriftArrays, in its order; 6..8 are the forces
+      alignas(64) std::int32_t im[3][L::W];
+      KernelParticle packed[L::W];
+    } t;
+    double* const state[12] = {a.x, a.y, a.z, a.vx, a.vy, a.vz, a.nax, a.nay, a.naz, a.nlx, a.nly, a.nlz};
+    const double* const forces[3] = {a.fx, a.fy, a.fz};
+    std::int32_t* const images[3] = {a.imx, a.imy, a.imz};
+    auto slot = [](int k) { return k < 6 ? k : k + 3; };  // state array k in t.v
+    for (unsigned l = 0; l < L::W; ++l) {
+      const std::size_t i = std::min(first + l, n - 1);
+      for (int k = 0; k < 12; ++k) t.v[slot(k)][l] = state[k][i];
+      for (int k = 0; k < 3; ++k) t.v[6 + k][l] = forces[k][i], t.im[k][l] = images[k][i];
+      t.packed[l] = a.packed[i];
+    }
+    const DriftArrays ta{t.v[0],  t.v[1],  t.v[2],  t.v[3],  t.v[4],  t.v[5],  t.v[6],  t.v[7],    t.v[8],    t.v[9],
+                         t.v[10], t.v[11], t.v[12], t.v[13], t.v[14], t.im[0], t.im[1], t.im[2], t.packed};
+    L::V local = L::zero(), local_step = L::zero();
+    driftLanes<L, Sllod, KickPending, WritePositions>(ta, 0, box_, dt, inv_m, kick, local, local_step);
+    for (std::size_t i = first; i < n; ++i) {
+      const std::size_t l = i - first;
+      for (int k = 0; k < 12; ++k) state[k][i] = t.v[slot(k)][l];
+      for (int k = 0; k < 3; ++k) images[k][i] = t.im[k][l];
+      a.packed[i] = t.packed[l];
+    }
+    max_disp2 = std::max(max_disp2, L::maxLane(local));  // padded lanes repeat a real particle's values
+    max_step2 = std::max(max_step2, L::maxLane(local_step));
   }
   return {max_disp2, max_step2};
 }
@@ -383,11 +425,17 @@ ContactMeasures System::step(bool measure, bool observed) {
     moved = write_positions ? drift<false, false, true>(dt_) : drift<false, false, false>(dt_);
   kick_pending_ = false;
   positions_in_packed_ = !write_positions;
+  if (domain_ != nullptr) {  // the schedules are the whole system's (ghosts hold their owners' values)
+    double maxima[2] = {moved.since_build_sq, moved.step_sq};
+    domain_->maxOverRanks(maxima, 2);
+    moved = {maxima[0], maxima[1]};
+  }
   list_.addTravel(std::sqrt(moved.step_sq));
   if (list_.needsRebuild(moved.since_build_sq, box_)) {
     if (positions_in_packed_) copyPositionsFromPacked();  // the build sorts the arrays
     rebuildList();
     packState(half);
+    split_.fit(forceBlocks(p_.size()), omp_get_max_threads());  // a rank's particle count changes at builds
   }
   if (list_.needsNearPartition(box_)) partitionNear();  // packed_ holds the positions at t + dt
   const bool kick_now = write_positions;
@@ -395,6 +443,7 @@ ContactMeasures System::step(bool measure, bool observed) {
       computeForcesPacked(packed_, p_, list_, box_, law_, measure, kick_now ? half : 0.0, &split_);
   kick_pending_ = !kick_now;
   split_.rebalance();
+  if (domain_ != nullptr) domain_->refreshGhosts(p_, kick_now);
   if (sllod_) closingSllodKick(half);
   ++step_;
   return m;

@@ -30,6 +30,7 @@
 #include "jamflow/box.hpp"
 #include "jamflow/config.hpp"
 #include "jamflow/contact.hpp"
+#include "jamflow/domain.hpp"
 #include "jamflow/forces.hpp"
 #include "jamflow/neighbor_list.hpp"
 #include "jamflow/particles.hpp"
@@ -123,6 +124,11 @@ class System {
   }
   bool peculiarVelocities() const { return sllod_; }
 
+  // One rank's part of a decomposition over processes (domain.hpp): the particles and the list are the rank's
+  // (filled by the domain, which outlives this System's steps); null for the whole system in one process.
+  void setDomain(Domain* domain);
+  const Domain* domain() const { return domain_; }
+
   // Checks the state for NaN/inf and overlaps beyond a diameter; throws NumericalError with a diagnosis.
   void checkHealth(double max_overlap) const;
 
@@ -141,6 +147,7 @@ class System {
   void relaxOverlaps(bool quiet);
 
   Config cfg_;
+  Domain* domain_ = nullptr;
   Particles p_;
   LeesEdwardsBox box_;
   NeighborList list_;
