@@ -131,6 +131,7 @@ endif()
 
 # The MPI exchange of the domain decomposition (docs/parallel.md), for this machine's copy like the tests.
 if(JAMFLOW_HAVE_MPI)
-  add_library(jamflow_mpi STATIC jamflow/parallel/halo_exchange.cpp jamflow/parallel/migration.cpp)
+  add_library(jamflow_mpi STATIC jamflow/parallel/halo_exchange.cpp jamflow/parallel/migration.cpp
+              jamflow/parallel/distributed_system.cpp)
   target_link_libraries(jamflow_mpi PUBLIC jamflow_core MPI::MPI_CXX PRIVATE jamflow_warnings)
 endif()

@@ -40,6 +40,10 @@ struct Particles {
     return {&x, &y, &z, &vx, &vy, &vz, &fx, &fy, &fz, &radius, &dx_na, &dy_na, &dz_na, &dx_nl, &dy_nl, &dz_nl};
   }
   std::array<std::vector<std::int32_t>*, 3> intArrays() { return {&ix, &iy, &iz}; }
+  std::array<const std::vector<double>*, 16> realArrays() const {
+    return {&x, &y, &z, &vx, &vy, &vz, &fx, &fy, &fz, &radius, &dx_na, &dy_na, &dz_na, &dx_nl, &dy_nl, &dz_nl};
+  }
+  std::array<const std::vector<std::int32_t>*, 3> intArrays() const { return {&ix, &iy, &iz}; }
 
   // Reorder storage so that new slot k holds old particle order[k]. `scratch_*` avoid allocation.
   void permute(const std::vector<std::uint32_t>& order, std::vector<double>& scratch_real,

@@ -1,7 +1,8 @@
-# MPI tests (label mpi; docs/parallel.md): the halo exchange and the migration under mpirun at 1–4 ranks, oversubscribed (these
+# MPI tests (label mpi; docs/parallel.md): the halo exchange, the migration and the distributed step (against the
+# single process, bit for bit) under mpirun at 1–4 ranks, oversubscribed (these
 # machines have 2 cores), one OpenMP thread per rank. Built where MPI is (JAMFLOW_HAVE_MPI).
 if(JAMFLOW_HAVE_MPI)
-  foreach(name halo_exchange migration)
+  foreach(name halo_exchange migration distributed_step)
     add_executable(jamflow_mpi_${name}_test test_${name}.cpp)
     target_link_libraries(jamflow_mpi_${name}_test PRIVATE jamflow_mpi jamflow_warnings)
   endforeach()
@@ -14,7 +15,7 @@ if(JAMFLOW_HAVE_MPI)
     list(APPEND MPI_TEST_ENV "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0:strict_string_checks=1:check_initialization_order=1")
   endif()
   foreach(r 1 2 3 4)
-    foreach(name halo_exchange migration)
+    foreach(name halo_exchange migration distributed_step)
       add_test(NAME mpi.${name}.np${r}
                COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${r} ${MPIEXEC_PREFLAGS}
                        $<TARGET_FILE:jamflow_mpi_${name}_test> ${MPIEXEC_POSTFLAGS})

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <numeric>
+#include <stdexcept>
 
 #include "jamflow/neighbor_list.hpp"
 #include "jamflow/parallel/records.hpp"
@@ -10,8 +11,7 @@
 namespace jamflow::parallel {
 
 namespace {
-constexpr int kBuildRecord = 8;   // key, x, y, z, vx, vy, vz, radius (doubles; the key's bits copied)
-constexpr int kUpdateRecord = 6;  // x, y, z, vx, vy, vz
+constexpr int kBuildRecord = static_cast<int>(kParticleRecord);  // a ghost is the whole particle
 constexpr int kUpdateTag = 7301;
 }  // namespace
 
@@ -47,14 +47,7 @@ void HaloExchange::build(const Particles& own, const std::vector<std::uint64_t>&
   send_buffer_.resize(n_send * kBuildRecord);
   std::size_t at = 0;
   for (std::size_t q = 0; q < usize; ++q)
-    for (std::uint32_t i : send_own[q]) {
-      double* r = send_buffer_.data() + at * kBuildRecord;
-      r[0] = bitsAsDouble(own_keys[i]);
-      r[1] = own.x[i], r[2] = own.y[i], r[3] = own.z[i];
-      r[4] = own.vx[i], r[5] = own.vy[i], r[6] = own.vz[i];
-      r[7] = own.radius[i];
-      ++at;
-    }
+    for (std::uint32_t i : send_own[q]) writeParticleRecord(send_buffer_.data() + (at++) * kBuildRecord, own, i, own_keys[i]);
   exchangeRecords(comm_, kBuildRecord, send_buffer_, send_counts_, recv_counts_, recv_buffer_);
   const std::size_t n_recv = recv_buffer_.size() / kBuildRecord;
 
@@ -63,7 +56,7 @@ void HaloExchange::build(const Particles& own, const std::vector<std::uint64_t>&
   // see each cell in the global order anyway; the merge also makes the local order the global one.)
   std::vector<std::uint64_t> key(n_own + n_recv);
   for (std::size_t i = 0; i < n_own; ++i) key[i] = own_keys[i];
-  for (std::size_t g = 0; g < n_recv; ++g) key[n_own + g] = doubleAsBits<std::uint64_t>(recv_buffer_[g * kBuildRecord]);
+  for (std::size_t g = 0; g < n_recv; ++g) key[n_own + g] = recordKey(recv_buffer_.data() + g * kBuildRecord);
   std::vector<std::uint32_t> order(key.size());
   std::iota(order.begin(), order.end(), 0u);
   std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
@@ -75,72 +68,74 @@ void HaloExchange::build(const Particles& own, const std::vector<std::uint64_t>&
   is_own.assign(order.size(), 0);
   std::vector<std::uint32_t> own_local(n_own);
   ghost_slot_.assign(n_recv, 0);
+  const auto own_reals = own.realArrays();
+  const auto own_ints = own.intArrays();
+  const auto local_reals = local.realArrays();
+  const auto local_ints = local.intArrays();
   for (std::size_t k = 0; k < order.size(); ++k) {
     const std::uint32_t e = order[k];
     local_keys[k] = key[e];
     if (e < n_own) {
       own_local[e] = static_cast<std::uint32_t>(k);
       is_own[k] = 1;
-      local.x[k] = own.x[e], local.y[k] = own.y[e], local.z[k] = own.z[e];
-      local.vx[k] = own.vx[e], local.vy[k] = own.vy[e], local.vz[k] = own.vz[e];
-      local.radius[k] = own.radius[e];
+      for (std::size_t a = 0; a < kParticleReals; ++a) (*local_reals[a])[k] = (*own_reals[a])[e];
+      for (std::size_t a = 0; a < 3; ++a) (*local_ints[a])[k] = (*own_ints[a])[e];
       local.id[k] = own.id[e];
     } else {
-      const double* r = recv_buffer_.data() + (e - n_own) * kBuildRecord;
+      // A ghost is a whole copy (every array), so that stepping it locally gives its owner's bits until the
+      // forces, which only the owner can sum, are refreshed (refresh()).
       ghost_slot_[e - n_own] = static_cast<std::uint32_t>(k);
-      local.x[k] = r[1], local.y[k] = r[2], local.z[k] = r[3];
-      local.vx[k] = r[4], local.vy[k] = r[5], local.vz[k] = r[6];
-      local.radius[k] = r[7];
-      local.id[k] = -1;  // a ghost: not this rank's
+      readParticleRecord(recv_buffer_.data() + (e - n_own) * kBuildRecord, local, k);
     }
   }
   send_local_.clear();
   for (std::size_t q = 0; q < usize; ++q)
     for (std::uint32_t i : send_own[q]) send_local_.push_back(own_local[i]);
-  // The update's counts and displacements, in doubles (fixed until the next build: update() allocates nothing).
-  update_send_counts_ = scaled(send_counts_, kUpdateRecord);
-  update_recv_counts_ = scaled(recv_counts_, kUpdateRecord);
-  exclusiveScan(send_counts_, update_send_displs_, kUpdateRecord);
-  exclusiveScan(recv_counts_, update_recv_displs_, kUpdateRecord);
   send_partners_.clear();
   recv_partners_.clear();
   for (int q = 0; q < size_; ++q) {
     if (send_counts_[static_cast<std::size_t>(q)] > 0) send_partners_.push_back(q);
     if (recv_counts_[static_cast<std::size_t>(q)] > 0) recv_partners_.push_back(q);
   }
+  // Room for the widest refresh, so that refresh() allocates nothing until the next build.
+  send_buffer_.resize(send_local_.size() * kMaxRefreshFields);
+  recv_buffer_.resize(ghost_slot_.size() * kMaxRefreshFields);
   requests_.resize(send_partners_.size() + recv_partners_.size());
 }
 
 void HaloExchange::update(Particles& local) {
+  refresh(local, {&Particles::x, &Particles::y, &Particles::z, &Particles::vx, &Particles::vy, &Particles::vz});
+}
+
+void HaloExchange::refresh(Particles& local, std::initializer_list<Field> fields) {
+  const auto width = static_cast<int>(fields.size());
+  if (fields.size() > kMaxRefreshFields) throw std::logic_error("HaloExchange::refresh: too many fields");
   const std::size_t n_send = send_local_.size(), n_recv = ghost_slot_.size();
-  send_buffer_.resize(n_send * kUpdateRecord);
   for (std::size_t s = 0; s < n_send; ++s) {
     const std::uint32_t i = send_local_[s];
-    double* r = send_buffer_.data() + s * kUpdateRecord;
-    r[0] = local.x[i], r[1] = local.y[i], r[2] = local.z[i];
-    r[3] = local.vx[i], r[4] = local.vy[i], r[5] = local.vz[i];
+    double* r = send_buffer_.data() + s * fields.size();
+    for (const Field f : fields) *r++ = (local.*f)[i];
   }
-  recv_buffer_.resize(n_recv * kUpdateRecord);
   // Point to point with the ranks that share a halo only (a handful, whatever R is), not a collective over all.
-  std::size_t posted = 0;
+  // Each partner's records are contiguous, in rank order, as the build received them.
+  std::size_t posted = 0, recv_at = 0, send_at = 0;
   for (int q : recv_partners_) {
-    const auto u = static_cast<std::size_t>(q);
-    MPI_Irecv(recv_buffer_.data() + update_recv_displs_[u], update_recv_counts_[u], MPI_DOUBLE, q, kUpdateTag, comm_,
-              &requests_[posted++]);
+    const int count = recv_counts_[static_cast<std::size_t>(q)] * width;
+    MPI_Irecv(recv_buffer_.data() + recv_at, count, MPI_DOUBLE, q, kUpdateTag, comm_, &requests_[posted++]);
+    recv_at += static_cast<std::size_t>(count);
   }
-  for (int q : send_partners_) {
-    const auto u = static_cast<std::size_t>(q);
-    MPI_Isend(send_buffer_.data() + update_send_displs_[u], update_send_counts_[u], MPI_DOUBLE, q, kUpdateTag, comm_,
-              &requests_[posted++]);
+  for (int q = 0; q < size_; ++q) {
+    const int count = send_counts_[static_cast<std::size_t>(q)] * width;
+    if (count > 0) MPI_Isend(send_buffer_.data() + send_at, count, MPI_DOUBLE, q, kUpdateTag, comm_, &requests_[posted++]);
+    send_at += static_cast<std::size_t>(count);
   }
   MPI_Waitall(static_cast<int>(posted), requests_.data(), MPI_STATUSES_IGNORE);
   for (std::size_t g = 0; g < n_recv; ++g) {
     const std::uint32_t k = ghost_slot_[g];
-    const double* r = recv_buffer_.data() + g * kUpdateRecord;
-    local.x[k] = r[0], local.y[k] = r[1], local.z[k] = r[2];
-    local.vx[k] = r[3], local.vy[k] = r[4], local.vz[k] = r[5];
+    const double* r = recv_buffer_.data() + g * fields.size();
+    for (const Field f : fields) (local.*f)[k] = *r++;
   }
-  bytes_sent_ = n_send * kUpdateRecord * sizeof(double);
+  bytes_sent_ = n_send * fields.size() * sizeof(double);
   messages_sent_ = send_partners_.size();
 }
 

@@ -4,15 +4,17 @@
 //   wrapped position, velocity and radius, with the particle's key (its place in the global storage order).
 //   The rank's local particles are its own and its ghosts merged in key order, so that the list fill sees each
 //   cell's particles in the global order and builds every own row as the whole system would (docs/parallel.md).
-//   Between builds (update()): the same particles, in the same order, send their new positions and velocities,
-//   point to point (MPI_Isend / MPI_Irecv) with only the ranks that share a halo.
-// The build's collectives are over all ranks (O(R) per build, not per step); the MPI step loop that drives the
-// exchange is still to come.
+//   A ghost is the whole particle (every array), so that a rank can step its ghosts as their owners do.
+//   Between builds (refresh()): the same particles, in the same order, send the given arrays (the forces after
+//   each evaluation; update(): positions and velocities), point to point (MPI_Isend / MPI_Irecv) with only
+//   the ranks that share a halo.
+// The build's collectives are over all ranks (O(R) per build, not per step).
 #pragma once
 
 #include <mpi.h>
 
 #include <cstdint>
+#include <initializer_list>
 #include <vector>
 
 #include "jamflow/box.hpp"
@@ -31,6 +33,10 @@ class HaloExchange {
              double list_radius, Particles& local, std::vector<std::uint64_t>& local_keys, std::vector<char>& is_own);
   // After the own particles of `local` have moved: refreshes every ghost from its owner (positions, velocities).
   void update(Particles& local);
+  // Refreshes the given arrays of every ghost from its owner; allocates nothing.
+  using Field = std::vector<double> Particles::*;
+  static constexpr std::size_t kMaxRefreshFields = 6;
+  void refresh(Particles& local, std::initializer_list<Field> fields);
 
   std::size_t ghosts() const { return ghost_slot_.size(); }
   // Bytes and messages this rank sent at the last update (the halo traffic of one step).
@@ -43,7 +49,6 @@ class HaloExchange {
   int rank_ = 0, size_ = 1;
   std::vector<std::uint32_t> send_local_;  // local indices of the own particles sent, grouped by destination
   std::vector<int> send_counts_, recv_counts_;  // records per rank
-  std::vector<int> update_send_counts_, update_send_displs_, update_recv_counts_, update_recv_displs_;  // doubles
   std::vector<std::uint32_t> ghost_slot_;  // local index of each received ghost, in receive order
   std::vector<double> send_buffer_, recv_buffer_;
   std::vector<int> send_partners_, recv_partners_;  // the ranks with something to send to / receive from

@@ -10,9 +10,7 @@
 namespace jamflow::parallel {
 
 namespace {
-// A particle as doubles: its 16 real arrays, 3 image counts, id, key (the integers' bits copied).
-constexpr std::size_t kReals = 16;
-constexpr std::size_t kRecord = kReals + 3 + 2;
+constexpr std::size_t kRecord = kParticleRecord;
 }  // namespace
 
 void migrate(MPI_Comm comm, const Decomposition& decomposition, const LeesEdwardsBox& box, Particles& own,
@@ -34,15 +32,9 @@ void migrate(MPI_Comm comm, const Decomposition& decomposition, const LeesEdward
   std::vector<int> at;
   exclusiveScan(send_counts, at, 1);
   std::vector<double> send(count * kRecord), recv;
-  const auto reals = own.realArrays();
-  const auto ints = own.intArrays();
-  for (std::size_t i = 0; i < count; ++i) {
-    double* r = send.data() + static_cast<std::size_t>(at[static_cast<std::size_t>(destination[i])]++) * kRecord;
-    for (std::size_t a = 0; a < kReals; ++a) r[a] = (*reals[a])[i];
-    for (std::size_t a = 0; a < 3; ++a) r[kReals + a] = bitsAsDouble((*ints[a])[i]);
-    r[kReals + 3] = bitsAsDouble(own.id[i]);
-    r[kReals + 4] = bitsAsDouble(keys[i]);
-  }
+  for (std::size_t i = 0; i < count; ++i)
+    writeParticleRecord(send.data() + static_cast<std::size_t>(at[static_cast<std::size_t>(destination[i])]++) * kRecord,
+                        own, i, keys[i]);
   exchangeRecords(comm, static_cast<int>(kRecord), send, send_counts, recv_counts, recv);
   const std::size_t incoming = recv.size() / kRecord;
 
@@ -52,7 +44,7 @@ void migrate(MPI_Comm comm, const Decomposition& decomposition, const LeesEdward
   for (std::size_t k = 0; k < incoming; ++k) {
     const double* r = recv.data() + k * kRecord;
     cell[k] = NeighborList::cellOf(r[0], r[1], r[2], n, inv_width);
-    old_key[k] = doubleAsBits<std::uint64_t>(r[kReals + 4]);
+    old_key[k] = recordKey(r);
   }
   std::vector<std::uint32_t> order(incoming);
   std::iota(order.begin(), order.end(), 0u);
@@ -64,15 +56,10 @@ void migrate(MPI_Comm comm, const Decomposition& decomposition, const LeesEdward
   own.mass = mass;
   own.resize(incoming);
   keys.resize(incoming);
-  const auto new_reals = own.realArrays();
-  const auto new_ints = own.intArrays();
   std::uint32_t in_cell = 0;
   for (std::size_t k = 0; k < incoming; ++k) {
     const std::uint32_t e = order[k];
-    const double* r = recv.data() + static_cast<std::size_t>(e) * kRecord;
-    for (std::size_t a = 0; a < kReals; ++a) (*new_reals[a])[k] = r[a];
-    for (std::size_t a = 0; a < 3; ++a) (*new_ints[a])[k] = doubleAsBits<std::int32_t>(r[kReals + a]);
-    own.id[k] = doubleAsBits<std::int64_t>(r[kReals + 3]);
+    readParticleRecord(recv.data() + static_cast<std::size_t>(e) * kRecord, own, k);
     in_cell = k > 0 && cell[order[k - 1]] == cell[e] ? in_cell + 1 : 0;
     keys[k] = (static_cast<std::uint64_t>(cell[e]) << 32) | in_cell;
   }

@@ -3,12 +3,17 @@
 //   records are contiguous in the send buffer, in the order of q. exchangeRecords sends the counts
 //   (MPI_Alltoall), then the records (MPI_Alltoallv), and fills recv_counts (records from each rank) and recv
 //   (their records, rank by rank).
+// A whole particle is a record of kParticleRecord doubles: its 16 real arrays, 3 image counts, id and key, as
+// the migration, the ghosts of a halo build and the gather to rank 0 all send it.
 #pragma once
 
 #include <mpi.h>
 
+#include <cstdint>
 #include <cstring>
 #include <vector>
+
+#include "jamflow/particles.hpp"
 
 namespace jamflow::parallel {
 
@@ -52,6 +57,30 @@ inline void exchangeRecords(MPI_Comm comm, int width, const std::vector<double>&
                                         static_cast<std::size_t>(recv_doubles.back()));
   MPI_Alltoallv(send.data(), send_doubles.data(), send_displs.data(), MPI_DOUBLE, recv.data(), recv_doubles.data(),
                 recv_displs.data(), MPI_DOUBLE, comm);
+}
+
+inline constexpr std::size_t kParticleReals = 16;  // Particles::realArrays()
+inline constexpr std::size_t kParticleRecord = kParticleReals + 3 + 2;
+
+inline void writeParticleRecord(double* r, const Particles& p, std::size_t i, std::uint64_t key) {
+  const auto reals = p.realArrays();
+  const auto ints = p.intArrays();
+  for (std::size_t a = 0; a < kParticleReals; ++a) r[a] = (*reals[a])[i];
+  for (std::size_t a = 0; a < 3; ++a) r[kParticleReals + a] = bitsAsDouble((*ints[a])[i]);
+  r[kParticleReals + 3] = bitsAsDouble(p.id[i]);
+  r[kParticleReals + 4] = bitsAsDouble(key);
+}
+
+inline std::uint64_t recordKey(const double* r) { return doubleAsBits<std::uint64_t>(r[kParticleReals + 4]); }
+
+// Particle k of p (already sized) from a record; returns the key.
+inline std::uint64_t readParticleRecord(const double* r, Particles& p, std::size_t k) {
+  const auto reals = p.realArrays();
+  const auto ints = p.intArrays();
+  for (std::size_t a = 0; a < kParticleReals; ++a) (*reals[a])[k] = r[a];
+  for (std::size_t a = 0; a < 3; ++a) (*ints[a])[k] = doubleAsBits<std::int32_t>(r[kParticleReals + a]);
+  p.id[k] = doubleAsBits<std::int64_t>(r[kParticleReals + 3]);
+  return recordKey(r);
 }
 
 }  // namespace jamflow::parallel

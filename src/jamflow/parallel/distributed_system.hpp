@@ -1,0 +1,61 @@
+// DistributedSystem: one state point over the ranks of an MPI communicator (docs/parallel.md).
+//   Each rank holds a System of its own particles (those binned in its cells at the last list build) and its
+//   ghosts, all in the global storage order (keys). It steps them as the single process steps the whole system;
+//   the System asks this class, as its Domain, for what needs the other ranks: global maxima for the rebuild
+//   and partition schedules, the migration + halo build at list builds (rows for own particles only), and the
+//   ghosts' forces after each evaluation. Every own particle's row, force and trajectory are then the single
+//   process's bits, at any R and any processor grid (test mpi.distributed_step).
+//   Sums over particles (the contact measures) are summed per rank, then over ranks in rank order on every
+//   rank: the same bits for a fixed R at any thread count, within rounding (~1e-16 relative) of the single
+//   process's across R.
+#pragma once
+
+#include <mpi.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "jamflow/decomposition.hpp"
+#include "jamflow/domain.hpp"
+#include "jamflow/parallel/halo_exchange.hpp"
+#include "jamflow/system.hpp"
+
+namespace jamflow::parallel {
+
+class DistributedSystem final : public Domain {
+ public:
+  // `whole` is the same state on every rank of `comm`, its list built and its near prefix partitioned at the
+  // current positions (as System::initialiseRandom leaves it); each rank keeps its part. Collective.
+  DistributedSystem(MPI_Comm comm, const System& whole, const ProcessorGrid& grid);
+  DistributedSystem(const DistributedSystem&) = delete;
+  DistributedSystem& operator=(const DistributedSystem&) = delete;
+
+  // This rank's own particles and ghosts; step it only through step() (all ranks together).
+  System& local() { return local_; }
+  const System& local() const { return local_; }
+  const std::vector<char>& isOwn() const { return is_own_; }
+  std::size_t ownCount() const;
+  const Decomposition& decomposition() const { return decomposition_; }
+  const HaloExchange& halo() const { return halo_; }
+
+  // One step on every rank (System::step); with `measure`, the whole system's contact measures. Collective.
+  ContactMeasures step(bool measure, bool observed = true);
+  // On rank 0, the whole state (settled) in the single-process storage order; an empty set elsewhere. Collective.
+  Particles gather();
+
+  void maxOverRanks(double* values, int count) override;
+  void rebuild(Particles& local, NeighborList& list, const LeesEdwardsBox& box) override;
+  void refreshGhosts(Particles& local, bool velocities) override;
+
+ private:
+  ContactMeasures sumOverRanks(const ContactMeasures& mine);
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1;
+  Decomposition decomposition_;
+  HaloExchange halo_;
+  System local_;
+  std::vector<std::uint64_t> keys_;  // of the local particles, ascending
+  std::vector<char> is_own_;
+};
+
+}  // namespace jamflow::parallel

@@ -1,0 +1,159 @@
+// The distributed step under MPI (run by CTest with mpirun at 1–4 ranks): every rank makes the same initial
+// state, keeps its part (DistributedSystem) and steps it; a single-process System steps the whole state beside
+// it. Over 800 steps at γ̇ = 0.1 (strain 1.6: the offset goes round the period more than once, particles cross
+// the sheared faces and migrate at every list build) the gathered state must equal the single process's bit
+// for bit: every array of every particle, in the same storage order, at 8 points of the run, and every own
+// row must hold the whole system's partners in the same order (near prefix included). The contact
+// measures must agree within 1e-12 relatively (sums over ranks are added in another order), exactly at R = 1.
+// Cases: every factorisation of R; boundary-driven and SLLOD; mono- and bidisperse; measured, observed and
+// unobserved steps mixed as a run mixes them.
+#include <mpi.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "jamflow/config.hpp"
+#include "jamflow/parallel/distributed_system.hpp"
+#include "jamflow/system.hpp"
+#include "mpi_test_util.hpp"
+
+using namespace jamflow;
+
+namespace {
+
+bool sameBits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+
+// Particles differing between a and b (any array, any bit), or a.size() + 1 when the sizes differ.
+std::size_t differingParticles(const Particles& a, const Particles& b) {
+  if (a.size() != b.size()) return a.size() + 1;
+  const auto ra = a.realArrays(), rb = b.realArrays();
+  const auto ia = a.intArrays(), ib = b.intArrays();
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    bool same = a.id[i] == b.id[i];
+    for (std::size_t k = 0; k < ra.size(); ++k) same = same && sameBits((*ra[k])[i], (*rb[k])[i]);
+    for (std::size_t k = 0; k < ia.size(); ++k) same = same && (*ia[k])[i] == (*ib[k])[i];
+    differ += same ? 0 : 1;
+  }
+  return differ;
+}
+
+// The largest relative difference of the measures (tensor components relative to the tensor's largest).
+double measureDifference(const ContactMeasures& a, const ContactMeasures& b) {
+  double worst = 0.0;
+  auto rel = [&](double x, double y, double scale) {
+    if (scale > 0.0) worst = std::max(worst, std::abs(x - y) / scale);
+    else if (x != y) worst = INFINITY;
+  };
+  for (const auto& [ta, tb] : {std::pair{a.elastic, b.elastic}, std::pair{a.dashpot, b.dashpot}}) {
+    double scale = 0.0;
+    for (double v : ta) scale = std::max(scale, std::abs(v));
+    for (std::size_t k = 0; k < 6; ++k) rel(ta[k], tb[k], scale);
+  }
+  rel(a.elastic_energy, b.elastic_energy, std::abs(a.elastic_energy));
+  rel(a.dissipation, b.dissipation, std::abs(a.dissipation));
+  rel(a.contacts, b.contacts, std::abs(a.contacts));
+  rel(a.max_overlap, b.max_overlap, std::abs(a.max_overlap));
+  return worst;
+}
+
+// Own rows of this rank that differ from the whole system's (partners by id, in order; near counts).
+// Usage: jamflow_mpi_distributed_step_test [STEPS [every]]   (every: compare after each step)
+std::size_t differingRows(const System& whole, const parallel::DistributedSystem& parts) {
+  const Particles& wp = whole.particles();
+  const NeighborList& wl = whole.neighborList();
+  std::vector<std::size_t> place(wp.size());
+  for (std::size_t i = 0; i < wp.size(); ++i) place[static_cast<std::size_t>(wp.id[i])] = i;
+  const System& local = parts.local();
+  const Particles& lp = local.particles();
+  const NeighborList& ll = local.neighborList();
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < lp.size(); ++k) {
+    if (!parts.isOwn()[k]) continue;
+    const std::size_t i = place[static_cast<std::size_t>(lp.id[k])];
+    bool same = wl.count(i) == ll.count(k) && (wl.nearValid() == ll.nearValid()) &&
+                (!wl.nearValid() || wl.nearCounts()[i] == ll.nearCounts()[k]);
+    for (std::uint32_t m = 0; same && m < wl.count(i); ++m) same = wp.id[wl.neighbor(i, m)] == lp.id[ll.neighbor(k, m)];
+    differ += same ? 0 : 1;
+  }
+  return differ;
+}
+
+bool exactlyEqual(const ContactMeasures& a, const ContactMeasures& b) { return measureDifference(a, b) == 0.0; }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const test::MpiSession mpi(argc, argv);
+  long failures = 0, cases = 0, comparisons = 0;
+  double worst_measure = 0.0;
+  std::int64_t crossings = 0, builds = 0;
+  const std::int64_t n_steps = argc > 1 ? std::stoll(argv[1]) : 800;
+  const bool every_step = argc > 2;  // compare after every step (to find where a difference starts)
+  for (const char* driving : {"boundary", "sllod"})
+    for (const char* dispersity : {"mono", "bi"}) {
+      Config cfg;
+      cfg.n = 2000;
+      cfg.phi = 0.639;
+      cfg.dispersity = dispersity;
+      cfg.driving = driving;
+      cfg.rate = 0.1;
+      cfg.dt = 0.02;
+      System start(cfg);
+      start.initialiseRandom(11, true);
+      const int cells = NeighborList::cellsPerSide(start.box().length(), start.neighborList().listRadius());
+      for (const ProcessorGrid& grid : test::gridsFor(mpi.size, cells)) {
+        ++cases;
+        System whole = start;
+        parallel::DistributedSystem parts(MPI_COMM_WORLD, start, grid);
+        long case_failures = 0;
+        for (std::int64_t s = 0; s < n_steps; ++s) {
+          const bool measure = s % 5 == 0, observed = measure || s % 7 == 0;
+          const ContactMeasures a = whole.step(measure, observed);
+          const ContactMeasures b = parts.step(measure, observed);
+          if (measure) {
+            const double d = measureDifference(a, b);
+            worst_measure = std::max(worst_measure, d);
+            if (d > 1e-12 || (mpi.size == 1 && !exactlyEqual(a, b))) ++case_failures;
+          }
+          if (s % 100 == 99 || s + 1 == n_steps || every_step) {
+            whole.settle();
+            const Particles gathered = parts.gather();
+            if (const std::size_t rows = differingRows(whole, parts); rows != 0) {
+              std::printf("  %s %s grid %s step %lld: rank %d: %zu own rows differ from the whole system's\n",
+                          driving, dispersity, grid.text().c_str(), static_cast<long long>(s + 1), mpi.rank, rows);
+              ++case_failures;
+            }
+            ++comparisons;
+            if (mpi.rank == 0) {
+              const std::size_t differ = differingParticles(whole.particles(), gathered);
+              if (differ != 0) {
+                std::printf("  %s %s grid %s step %lld: %zu particles differ (list builds %zu)\n", driving, dispersity,
+                            grid.text().c_str(), static_cast<long long>(s + 1), differ, whole.neighborList().builds());
+                ++case_failures;
+              }
+            }
+          }
+        }
+        if (mpi.rank == 0) {
+          const Particles& p = whole.particles();
+          for (std::size_t i = 0; i < p.size(); ++i) crossings += std::abs(p.iy[i]);
+          builds += static_cast<std::int64_t>(whole.neighborList().builds() - start.neighborList().builds());
+        }
+        MPI_Allreduce(MPI_IN_PLACE, &case_failures, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
+        failures += case_failures;
+      }
+    }
+  if (mpi.rank == 0)
+    std::printf("distributed step: %d rank(s), %ld cases, %ld state comparisons, %ld failures; %lld list builds, "
+                "%lld crossings of the sheared faces; largest measure difference %.3g\n",
+                mpi.size, cases, comparisons, failures, static_cast<long long>(builds),
+                static_cast<long long>(crossings), worst_measure);
+  return failures == 0 && cases > 0 ? 0 : 1;
+}
