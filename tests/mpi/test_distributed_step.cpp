@@ -1,12 +1,17 @@
-// The distributed step under MPI (run by CTest with mpirun at 1–4 ranks): every rank makes the same initial
-// state, keeps its part (DistributedSystem) and steps it; a single-process System steps the whole state beside
-// it. Over 800 steps at γ̇ = 0.1 (strain 1.6: the offset goes round the period more than once, particles cross
-// the sheared faces and migrate at every list build) the gathered state must equal the single process's bit
-// for bit: every array of every particle, in the same storage order, at 8 points of the run, and every own
-// row must hold the whole system's partners in the same order (near prefix included). The contact
-// measures must agree within 1e-12 relatively (sums over ranks are added in another order), exactly at R = 1.
-// Cases: every factorisation of R; boundary-driven and SLLOD; mono- and bidisperse; measured, observed and
-// unobserved steps mixed as a run mixes them.
+// The distributed step under MPI (run by CTest with mpirun at 1–4 ranks): every rank makes the same state,
+// keeps its part (DistributedSystem) and steps it; a single-process System steps the whole state beside it.
+// Over 800 steps at γ̇ = 0.1 (strain 1.6: the offset goes round the period more than once, particles cross the
+// sheared faces and migrate at every list build):
+//   - the gathered state equals the single process's bit for bit (every array of every particle, in the same
+//     storage order) at 8 points, and every own row holds the whole system's partners in the same order (near
+//     prefix included);
+//   - the contact measures agree within 1e-12 relatively (sums over ranks are added in another order),
+//     exactly at R = 1;
+//   - half-way, the checkpoint of the distributed state (gathered on rank 0) is the single process's checkpoint
+//     byte for byte, and the second half continues from it on R − 1 ranks (1 at R = 1), compared the same way.
+// Cases: starts right after the set-up and between list builds (37 steps in); every factorisation of R;
+// boundary-driven and SLLOD; mono- and bidisperse; measured, observed and unobserved steps mixed as a run mixes them.
+// Usage: jamflow_mpi_distributed_step_test [STEPS [every]]   (every: compare after each step)
 #include <mpi.h>
 
 #include <algorithm>
@@ -18,6 +23,7 @@
 #include <utility>
 #include <vector>
 
+#include "jamflow/checkpoint.hpp"
 #include "jamflow/config.hpp"
 #include "jamflow/parallel/distributed_system.hpp"
 #include "jamflow/system.hpp"
@@ -64,7 +70,6 @@ double measureDifference(const ContactMeasures& a, const ContactMeasures& b) {
 }
 
 // Own rows of this rank that differ from the whole system's (partners by id, in order; near counts).
-// Usage: jamflow_mpi_distributed_step_test [STEPS [every]]   (every: compare after each step)
 std::size_t differingRows(const System& whole, const parallel::DistributedSystem& parts) {
   const Particles& wp = whole.particles();
   const NeighborList& wl = whole.neighborList();
@@ -96,60 +101,110 @@ int main(int argc, char** argv) {
   std::int64_t crossings = 0, builds = 0;
   const std::int64_t n_steps = argc > 1 ? std::stoll(argv[1]) : 800;
   const bool every_step = argc > 2;  // compare after every step (to find where a difference starts)
-  for (const char* driving : {"boundary", "sllod"})
-    for (const char* dispersity : {"mono", "bi"}) {
-      Config cfg;
-      cfg.n = 2000;
-      cfg.phi = 0.639;
-      cfg.dispersity = dispersity;
-      cfg.driving = driving;
-      cfg.rate = 0.1;
-      cfg.dt = 0.02;
-      System start(cfg);
-      start.initialiseRandom(11, true);
-      const int cells = NeighborList::cellsPerSide(start.box().length(), start.neighborList().listRadius());
-      for (const ProcessorGrid& grid : test::gridsFor(mpi.size, cells)) {
-        ++cases;
-        System whole = start;
-        parallel::DistributedSystem parts(MPI_COMM_WORLD, start, grid);
-        long case_failures = 0;
-        for (std::int64_t s = 0; s < n_steps; ++s) {
-          const bool measure = s % 5 == 0, observed = measure || s % 7 == 0;
-          const ContactMeasures a = whole.step(measure, observed);
-          const ContactMeasures b = parts.step(measure, observed);
-          if (measure) {
-            const double d = measureDifference(a, b);
-            worst_measure = std::max(worst_measure, d);
-            if (d > 1e-12 || (mpi.size == 1 && !exactlyEqual(a, b))) ++case_failures;
+  // Steps [first, last) of `whole` and `parts` side by side (on the ranks of `comm`), compared as said above.
+  auto runPhase = [&](System& whole, parallel::DistributedSystem& parts, MPI_Comm comm, std::int64_t first,
+                      std::int64_t last, const std::string& label) {
+    int rank = 0, size = 1;
+    MPI_Comm_rank(comm, &rank);
+    MPI_Comm_size(comm, &size);
+    long phase_failures = 0;
+    for (std::int64_t s = first; s < last; ++s) {
+      const bool measure = s % 5 == 0, observed = measure || s % 7 == 0;
+      const ContactMeasures a = whole.step(measure, observed);
+      const ContactMeasures b = parts.step(measure, observed);
+      if (measure) {
+        const double d = measureDifference(a, b);
+        worst_measure = std::max(worst_measure, d);
+        if (d > 1e-12 || (size == 1 && !exactlyEqual(a, b))) ++phase_failures;
+      }
+      if (s % 100 == 99 || s + 1 == last || every_step) {
+        whole.settle();
+        const Particles gathered = parts.gather();
+        if (const std::size_t rows = differingRows(whole, parts); rows != 0) {
+          std::printf("  %s step %lld: rank %d: %zu own rows differ from the whole system's\n", label.c_str(),
+                      static_cast<long long>(s + 1), rank, rows);
+          ++phase_failures;
+        }
+        ++comparisons;
+        if (rank == 0) {
+          const std::size_t differ = differingParticles(whole.particles(), gathered);
+          if (differ != 0) {
+            std::printf("  %s step %lld: %zu particles differ\n", label.c_str(), static_cast<long long>(s + 1), differ);
+            ++phase_failures;
           }
-          if (s % 100 == 99 || s + 1 == n_steps || every_step) {
-            whole.settle();
-            const Particles gathered = parts.gather();
-            if (const std::size_t rows = differingRows(whole, parts); rows != 0) {
-              std::printf("  %s %s grid %s step %lld: rank %d: %zu own rows differ from the whole system's\n",
-                          driving, dispersity, grid.text().c_str(), static_cast<long long>(s + 1), mpi.rank, rows);
-              ++case_failures;
-            }
-            ++comparisons;
+        }
+      }
+    }
+    MPI_Allreduce(MPI_IN_PLACE, &phase_failures, 1, MPI_LONG, MPI_SUM, comm);
+    return phase_failures;
+  };
+  // The second half runs on R − 1 ranks (1 at R = 1) from the checkpoint the first half's ranks wrote.
+  const int later_size = std::max(1, mpi.size - 1);
+  MPI_Comm later = MPI_COMM_NULL;
+  MPI_Comm_split(MPI_COMM_WORLD, mpi.rank < later_size ? 0 : MPI_UNDEFINED, mpi.rank, &later);
+  const std::int64_t half = n_steps / 2;
+  for (const char* driving : {"boundary", "sllod"})
+    for (const char* dispersity : {"mono", "bi"})
+      for (const std::int64_t head_start : {0, 37}) {
+        Config cfg;
+        cfg.n = 2000;
+        cfg.phi = 0.639;
+        cfg.dispersity = dispersity;
+        cfg.driving = driving;
+        cfg.rate = 0.1;
+        cfg.dt = 0.02;
+        System start(cfg);
+        start.initialiseRandom(11, true);
+        // A start between list builds too (the whole system stepped on its own first), as a checkpoint holds it.
+        for (std::int64_t s = 0; s < head_start; ++s) start.step(s % 5 == 0, s % 3 == 0);
+        start.settle();
+        const std::size_t builds_before = start.neighborList().builds();
+        const int cells = NeighborList::cellsPerSide(start.box().length(), start.neighborList().listRadius());
+        for (const ProcessorGrid& grid : test::gridsFor(mpi.size, cells)) {
+          ++cases;
+          const std::string label = std::string(driving) + " " + dispersity + " from step " +
+                                    std::to_string(head_start) + " grid " + grid.text();
+          System whole = start;
+          long case_failures = 0;
+          std::string checkpoint;
+          RunState run;
+          run.config_toml = cfg.toToml();
+          {
+            parallel::DistributedSystem parts(MPI_COMM_WORLD, start, grid);
+            case_failures += runPhase(whole, parts, MPI_COMM_WORLD, 0, half, label);
+            // The checkpoint of the distributed run is the single process's, byte for byte.
+            System gathered = start;
+            parts.gatherInto(gathered);
             if (mpi.rank == 0) {
-              const std::size_t differ = differingParticles(whole.particles(), gathered);
-              if (differ != 0) {
-                std::printf("  %s %s grid %s step %lld: %zu particles differ (list builds %zu)\n", driving, dispersity,
-                            grid.text().c_str(), static_cast<long long>(s + 1), differ, whole.neighborList().builds());
+              checkpoint = serializeCheckpoint(gathered, run);
+              if (checkpoint != serializeCheckpoint(whole, run)) {
+                std::printf("  %s step %lld: the checkpoints differ\n", label.c_str(), static_cast<long long>(half));
                 ++case_failures;
               }
             }
           }
+          if (later != MPI_COMM_NULL) {
+            unsigned long long bytes = checkpoint.size();
+            MPI_Bcast(&bytes, 1, MPI_UNSIGNED_LONG_LONG, 0, later);
+            checkpoint.resize(bytes);
+            MPI_Bcast(checkpoint.data(), static_cast<int>(bytes), MPI_CHAR, 0, later);
+            System resumed(cfg);
+            RunState ignored;
+            deserializeCheckpoint(checkpoint, "checkpoint", resumed, ignored);
+            parallel::DistributedSystem parts(later, resumed, chooseProcessorGrid(later_size, cells));
+            case_failures += runPhase(whole, parts, later, half, n_steps, label + " resumed on " +
+                                      std::to_string(later_size) + " rank(s)");
+          }
+          if (mpi.rank == 0) {
+            const Particles& p = whole.particles();
+            for (std::size_t i = 0; i < p.size(); ++i) crossings += std::abs(p.iy[i]);
+            builds += static_cast<std::int64_t>(whole.neighborList().builds() - builds_before);
+          }
+          MPI_Allreduce(MPI_IN_PLACE, &case_failures, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
+          failures += case_failures;
         }
-        if (mpi.rank == 0) {
-          const Particles& p = whole.particles();
-          for (std::size_t i = 0; i < p.size(); ++i) crossings += std::abs(p.iy[i]);
-          builds += static_cast<std::int64_t>(whole.neighborList().builds() - start.neighborList().builds());
-        }
-        MPI_Allreduce(MPI_IN_PLACE, &case_failures, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
-        failures += case_failures;
       }
-    }
+  if (later != MPI_COMM_NULL) MPI_Comm_free(&later);
   if (mpi.rank == 0)
     std::printf("distributed step: %d rank(s), %ld cases, %ld state comparisons, %ld failures; %lld list builds, "
                 "%lld crossings of the sheared faces; largest measure difference %.3g\n",

@@ -36,41 +36,89 @@ DistributedSystem::DistributedSystem(MPI_Comm comm, const System& whole, const P
   MPI_Comm_size(comm_, &size_);
   if (grid.ranks() != size_) throw std::logic_error("DistributedSystem: the processor grid does not match the ranks");
   const Particles& all = whole.particles();
-  const LeesEdwardsBox& box = whole.box();
-  // The whole system is stored sorted by cell (its last build, at these positions): its keys are cell · 2^32 +
-  // place in the cell, as parallel::migrate numbers them.
+  const NeighborList& list = whole.neighborList();
+  const std::size_t n_all = all.size();
+  // Until the first build, a particle belongs to the rank of the cell it is in now, and a rank's ghosts are the
+  // partners its own rows list: any split works while the rows are fixed. The keys are the places in the whole
+  // system's storage, which orders them as parallel::migrate's keys do.
   const int n = decomposition_.cellsPerSide();
-  const double inv_width = n / box.length();
-  std::vector<std::uint32_t> in_cell(static_cast<std::size_t>(n) * n * n, 0);
-  std::vector<std::uint32_t> mine;
-  std::vector<std::uint64_t> own_keys;
-  std::uint32_t last_cell = 0;
-  for (std::size_t i = 0; i < all.size(); ++i) {
-    const std::uint32_t c = NeighborList::cellOf(all.x[i], all.y[i], all.z[i], n, inv_width);
-    if (c < last_cell)
-      throw std::logic_error("DistributedSystem: the whole system is not stored by cell (no list build here)");
-    last_cell = c;
-    const std::uint64_t key = (static_cast<std::uint64_t>(c) << 32) | in_cell[c]++;
-    if (decomposition_.rankOfCell(c) == rank_) {
-      mine.push_back(static_cast<std::uint32_t>(i));
-      own_keys.push_back(key);
+  const double inv_width = n / whole.box().length();
+  std::vector<int> owner(n_all);
+  for (std::size_t i = 0; i < n_all; ++i)
+    owner[i] = decomposition_.rankOfCell(NeighborList::cellOf(all.x[i], all.y[i], all.z[i], n, inv_width));
+  const std::uint32_t stride = list.ellStride();
+  const std::uint32_t* count = list.counts();
+  std::vector<std::uint32_t> rows(n_all * stride);  // the whole system's rows (ELL)
+  for (std::size_t i = 0; i < n_all; ++i) list.ellRow(i, stride, rows.data() + i * stride);
+  const auto usize = static_cast<std::size_t>(size_);
+  std::vector<char> held(n_all, 0);                    // own or a ghost of this rank
+  std::vector<std::vector<std::uint32_t>> send(usize);  // whole-system indices, then local ones
+  std::vector<std::vector<char>> sent(usize);
+  for (std::size_t i = 0; i < n_all; ++i) {
+    const int q = owner[i];
+    if (q == rank_) held[i] = 1;
+    for (std::uint32_t k = 0; k < count[i]; ++k) {
+      const std::uint32_t j = rows[i * stride + k];
+      const int o = owner[static_cast<std::size_t>(j)];
+      if (q == rank_ && o != rank_) held[j] = 1;
+      if (o == rank_ && q != rank_) {
+        auto& mark = sent[static_cast<std::size_t>(q)];
+        if (mark.empty()) mark.assign(n_all, 0);
+        if (!mark[j]) send[static_cast<std::size_t>(q)].push_back(j), mark[j] = 1;
+      }
     }
   }
-  Particles own;
-  own.mass = all.mass;
-  own.resize(mine.size());
+  std::vector<std::uint32_t> local_of(n_all, 0);
+  std::vector<std::uint32_t> picked;
+  for (std::size_t i = 0; i < n_all; ++i)
+    if (held[i]) local_of[i] = static_cast<std::uint32_t>(picked.size()), picked.push_back(static_cast<std::uint32_t>(i));
+  Particles local;
+  local.mass = all.mass;
+  local.resize(picked.size());
+  keys_.resize(picked.size());
+  is_own_.assign(picked.size(), 0);
+  std::vector<std::vector<std::uint32_t>> ghosts(usize);
   std::vector<double> record(kParticleRecord);
-  for (std::size_t k = 0; k < mine.size(); ++k) {
-    writeParticleRecord(record.data(), all, mine[k], own_keys[k]);
-    readParticleRecord(record.data(), own, k);
+  for (std::size_t k = 0; k < picked.size(); ++k) {
+    const std::uint32_t i = picked[k];
+    writeParticleRecord(record.data(), all, i, i);
+    keys_[k] = readParticleRecord(record.data(), local, k);
+    const int o = owner[i];
+    if (o == rank_) is_own_[k] = 1;
+    else ghosts[static_cast<std::size_t>(o)].push_back(static_cast<std::uint32_t>(k));
   }
-  Particles& local = local_.particles();
-  halo_.build(own, own_keys, box, whole.neighborList().listRadius(), local, keys_, is_own_);
-  local_.neighborList().buildWithoutSorting(local, local_.box(), is_own_.data());
+  for (auto& to : send) {
+    std::sort(to.begin(), to.end());
+    for (auto& j : to) j = local_of[j];
+  }
+  halo_.adopt(send, ghosts);
+  // The own rows, in local indices (the same partners in the same order, the near prefix and its schedule).
+  NeighborList::State rows_here;
+  rows_here.stride = stride;
+  rows_here.build_strain = list.buildStrain();
+  rows_here.builds = list.builds();
+  rows_here.count.assign(picked.size(), 0);
+  rows_here.index.assign(picked.size() * stride, 0);
+  if (list.nearValid()) {
+    rows_here.near.assign(picked.size(), 0);
+    rows_here.filter = list.nearFilter();
+  }
+  for (std::size_t k = 0; k < picked.size(); ++k) {
+    if (!is_own_[k]) continue;
+    const std::uint32_t i = picked[k];
+    rows_here.count[k] = count[i];
+    for (std::uint32_t m = 0; m < count[i]; ++m) rows_here.index[k * stride + m] = local_of[rows[i * stride + m]];
+    if (list.nearValid()) rows_here.near[k] = list.nearCounts()[i];
+  }
+  local_.particles() = std::move(local);
+  local_.neighborList().restore(std::move(rows_here));
+  local_.neighborList().noteRadii(local_.particles());
   local_.setDomain(this);
-  // The whole system's last evaluation, on this rank's rows: partitions the near prefix as it did, at the same
-  // positions, and refreshes the ghosts' forces.
-  local_.evaluateForces(false);
+}
+
+ContactMeasures DistributedSystem::evaluateForces(bool measure) {
+  const ContactMeasures mine = local_.evaluateForces(measure);
+  return measure ? sumOverRanks(mine) : mine;
 }
 
 std::size_t DistributedSystem::ownCount() const {
@@ -120,6 +168,76 @@ Particles DistributedSystem::gather() {
   whole.resize(n);
   for (std::size_t k = 0; k < n; ++k) readParticleRecord(recv.data() + order[k] * kParticleRecord, whole, k);
   return whole;
+}
+
+void DistributedSystem::gatherInto(System& whole) {
+  Particles gathered = gather();
+  // Each own row as [key, count, near count, partner keys ...], gathered on rank 0 and turned into places in
+  // the key order of the gathered particles.
+  const Particles& local = local_.particles();
+  const NeighborList& list = local_.neighborList();
+  const bool near = list.nearValid();
+  const std::uint32_t stride = list.ellStride();
+  std::vector<std::uint32_t> row(stride);
+  std::vector<double> send;
+  for (std::size_t k = 0; k < local.size(); ++k) {
+    if (!is_own_[k]) continue;
+    list.ellRow(k, stride, row.data());
+    const std::uint32_t c = list.counts()[k];
+    send.push_back(bitsAsDouble(keys_[k]));
+    send.push_back(c);
+    send.push_back(near ? list.nearCounts()[k] : 0);
+    for (std::uint32_t m = 0; m < c; ++m) send.push_back(bitsAsDouble(keys_[row[m]]));
+  }
+  const int send_doubles = static_cast<int>(send.size());
+  std::vector<int> counts(static_cast<std::size_t>(size_), 0), displs;
+  MPI_Gather(&send_doubles, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm_);
+  exclusiveScan(counts, displs, 1);
+  std::vector<double> recv;
+  if (rank_ == 0) recv.resize(static_cast<std::size_t>(displs.back()) + static_cast<std::size_t>(counts.back()));
+  MPI_Gatherv(send.data(), send_doubles, MPI_DOUBLE, recv.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm_);
+  if (rank_ != 0) return;
+  const std::size_t n = gathered.size();
+  std::vector<std::uint64_t> sorted_keys(n);  // ascending: the gathered order
+  std::vector<std::size_t> row_at(n);
+  for (std::size_t at = 0, i = 0; at < recv.size(); ++i) {
+    sorted_keys[i] = doubleAsBits<std::uint64_t>(recv[at]);
+    row_at[i] = at;
+    at += 3 + static_cast<std::size_t>(recv[at + 1]);
+  }
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return sorted_keys[a] < sorted_keys[b]; });
+  std::vector<std::size_t> row_of(n);
+  std::vector<std::uint64_t> key_of(n);
+  for (std::size_t g = 0; g < n; ++g) row_of[g] = row_at[order[g]], key_of[g] = sorted_keys[order[g]];
+  auto place = [&](std::uint64_t key) {
+    return static_cast<std::uint32_t>(std::lower_bound(key_of.begin(), key_of.end(), key) - key_of.begin());
+  };
+  NeighborList::State rows;
+  std::uint32_t most = 0;
+  for (std::size_t g = 0; g < n; ++g) most = std::max(most, static_cast<std::uint32_t>(recv[row_of[g] + 1]));
+  rows.stride = ((most + 3) / 4) * 4 + 4;
+  rows.build_strain = list.buildStrain();
+  rows.builds = list.builds();
+  rows.count.resize(n);
+  rows.index.assign(n * rows.stride, 0);
+  if (near) {
+    rows.near.resize(n);
+    rows.filter = list.nearFilter();
+  }
+  for (std::size_t g = 0; g < n; ++g) {
+    const double* r = recv.data() + row_of[g];
+    const auto c = static_cast<std::uint32_t>(r[1]);
+    rows.count[g] = c;
+    if (near) rows.near[g] = static_cast<std::uint32_t>(r[2]);
+    for (std::uint32_t m = 0; m < c; ++m) rows.index[g * rows.stride + m] = place(doubleAsBits<std::uint64_t>(r[3 + m]));
+  }
+  whole.particles() = std::move(gathered);
+  whole.box() = local_.box();
+  whole.setStepCount(local_.stepCount());
+  whole.neighborList().restore(std::move(rows));
+  whole.neighborList().noteRadii(whole.particles());
 }
 
 void DistributedSystem::maxOverRanks(double* values, int count) {

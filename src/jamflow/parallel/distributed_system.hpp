@@ -24,8 +24,10 @@ namespace jamflow::parallel {
 
 class DistributedSystem final : public Domain {
  public:
-  // `whole` is the same state on every rank of `comm`, its list built and its near prefix partitioned at the
-  // current positions (as System::initialiseRandom leaves it); each rank keeps its part. Collective.
+  // `whole` is the same settled state on every rank of `comm` (a fresh start, a checkpoint read by every rank,
+  // another run's state); each rank keeps its part. Until the first list build, a particle belongs to the rank
+  // of the cell it is in, and the ghosts are the partners of the own rows; from then on, to the rank of the cell
+  // it was binned in. Collective.
   DistributedSystem(MPI_Comm comm, const System& whole, const ProcessorGrid& grid);
   DistributedSystem(const DistributedSystem&) = delete;
   DistributedSystem& operator=(const DistributedSystem&) = delete;
@@ -40,8 +42,14 @@ class DistributedSystem final : public Domain {
 
   // One step on every rank (System::step); with `measure`, the whole system's contact measures. Collective.
   ContactMeasures step(bool measure, bool observed = true);
+  // The force evaluation at the current state (System::evaluateForces), measures summed over ranks. Collective.
+  ContactMeasures evaluateForces(bool measure);
   // On rank 0, the whole state (settled) in the single-process storage order; an empty set elsewhere. Collective.
   Particles gather();
+  // On rank 0, `whole` becomes the single process's System at this step: particles, box, step count, and the
+  // list rows with the near prefix and its schedule (what a checkpoint holds). Elsewhere `whole` is untouched.
+  // Collective.
+  void gatherInto(System& whole);
 
   void maxOverRanks(double* values, int count) override;
   void rebuild(Particles& local, NeighborList& list, const LeesEdwardsBox& box) override;

@@ -91,6 +91,26 @@ void HaloExchange::build(const Particles& own, const std::vector<std::uint64_t>&
   send_local_.clear();
   for (std::size_t q = 0; q < usize; ++q)
     for (std::uint32_t i : send_own[q]) send_local_.push_back(own_local[i]);
+  setPlan();
+}
+
+void HaloExchange::adopt(const std::vector<std::vector<std::uint32_t>>& send,
+                         const std::vector<std::vector<std::uint32_t>>& ghosts) {
+  const auto usize = static_cast<std::size_t>(size_);
+  send_counts_.assign(usize, 0);
+  recv_counts_.assign(usize, 0);
+  send_local_.clear();
+  ghost_slot_.clear();
+  for (std::size_t q = 0; q < usize; ++q) {
+    send_counts_[q] = static_cast<int>(send[q].size());
+    recv_counts_[q] = static_cast<int>(ghosts[q].size());
+    send_local_.insert(send_local_.end(), send[q].begin(), send[q].end());
+    ghost_slot_.insert(ghost_slot_.end(), ghosts[q].begin(), ghosts[q].end());
+  }
+  setPlan();
+}
+
+void HaloExchange::setPlan() {
   send_partners_.clear();
   recv_partners_.clear();
   for (int q = 0; q < size_; ++q) {

@@ -31,6 +31,10 @@ class HaloExchange {
   // particles in key order, `local_keys` with their keys and `is_own` with which are this rank's.
   void build(const Particles& own, const std::vector<std::uint64_t>& own_keys, const LeesEdwardsBox& box,
              double list_radius, Particles& local, std::vector<std::uint64_t>& local_keys, std::vector<char>& is_own);
+  // The same exchange from given lists (a start from a state whose list rows fix the ghosts): `send[q]` the local
+  // indices of the own particles rank q holds as ghosts, `ghosts[q]` the local indices of this rank's ghosts
+  // owned by q, each in key order (so the two sides agree). No message is sent.
+  void adopt(const std::vector<std::vector<std::uint32_t>>& send, const std::vector<std::vector<std::uint32_t>>& ghosts);
   // After the own particles of `local` have moved: refreshes every ghost from its owner (positions, velocities).
   void update(Particles& local);
   // Refreshes the given arrays of every ghost from its owner; allocates nothing.
@@ -44,6 +48,7 @@ class HaloExchange {
   std::size_t messagesSent() const { return messages_sent_; }
 
  private:
+  void setPlan();  // partners, buffers and requests from the counts and lists
   MPI_Comm comm_;
   const Decomposition& decomposition_;
   int rank_ = 0, size_ = 1;
