@@ -149,13 +149,7 @@ Particles DistributedSystem::gather() {
   std::size_t at = 0;
   for (std::size_t k = 0; k < local.size(); ++k)
     if (is_own_[k]) writeParticleRecord(send.data() + (at++) * kParticleRecord, local, k, keys_[k]);
-  const int send_doubles = static_cast<int>(send.size());
-  std::vector<int> counts(static_cast<std::size_t>(size_), 0), displs;
-  MPI_Gather(&send_doubles, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm_);
-  exclusiveScan(counts, displs, 1);
-  std::vector<double> recv;
-  if (rank_ == 0) recv.resize(static_cast<std::size_t>(displs.back()) + static_cast<std::size_t>(counts.back()));
-  MPI_Gatherv(send.data(), send_doubles, MPI_DOUBLE, recv.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm_);
+  const std::vector<double> recv = gatherOnRoot(comm_, send);
   Particles whole;
   whole.mass = local.mass;
   if (rank_ != 0) return whole;
@@ -189,13 +183,7 @@ void DistributedSystem::gatherInto(System& whole) {
     send.push_back(near ? list.nearCounts()[k] : 0);
     for (std::uint32_t m = 0; m < c; ++m) send.push_back(bitsAsDouble(keys_[row[m]]));
   }
-  const int send_doubles = static_cast<int>(send.size());
-  std::vector<int> counts(static_cast<std::size_t>(size_), 0), displs;
-  MPI_Gather(&send_doubles, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm_);
-  exclusiveScan(counts, displs, 1);
-  std::vector<double> recv;
-  if (rank_ == 0) recv.resize(static_cast<std::size_t>(displs.back()) + static_cast<std::size_t>(counts.back()));
-  MPI_Gatherv(send.data(), send_doubles, MPI_DOUBLE, recv.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm_);
+  const std::vector<double> recv = gatherOnRoot(comm_, send);
   if (rank_ != 0) return;
   const std::size_t n = gathered.size();
   std::vector<std::uint64_t> sorted_keys(n);  // ascending: the gathered order

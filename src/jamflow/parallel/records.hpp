@@ -59,6 +59,21 @@ inline void exchangeRecords(MPI_Comm comm, int width, const std::vector<double>&
                 recv_displs.data(), MPI_DOUBLE, comm);
 }
 
+// Every rank's `send`, concatenated in rank order, on rank 0 (empty elsewhere). Collective.
+inline std::vector<double> gatherOnRoot(MPI_Comm comm, const std::vector<double>& send) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  const int send_doubles = static_cast<int>(send.size());
+  std::vector<int> counts(static_cast<std::size_t>(size), 0), displs;
+  MPI_Gather(&send_doubles, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+  exclusiveScan(counts, displs, 1);
+  std::vector<double> recv;
+  if (rank == 0) recv.resize(static_cast<std::size_t>(displs.back()) + static_cast<std::size_t>(counts.back()));
+  MPI_Gatherv(send.data(), send_doubles, MPI_DOUBLE, recv.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm);
+  return recv;
+}
+
 inline constexpr std::size_t kParticleReals = 16;  // Particles::realArrays()
 inline constexpr std::size_t kParticleRecord = kParticleReals + 3 + 2;
 
