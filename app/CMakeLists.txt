@@ -16,3 +16,8 @@ if(JAMFLOW_PORTABLE)
   file(RELATIVE_PATH _libdir /${CMAKE_INSTALL_BINDIR} /${CMAKE_INSTALL_LIBDIR})
   set_target_properties(jamflow PROPERTIES INSTALL_RPATH "$ORIGIN/${_libdir}")
 endif()
+if(JAMFLOW_HAVE_MPI)
+  # mpirun -np R jamflow run …: one state point over R ranks (docs/parallel.md).
+  target_link_libraries(jamflow PRIVATE jamflow_mpi_cli)
+  target_compile_definitions(jamflow PRIVATE JAMFLOW_HAVE_MPI=1)
+endif()

@@ -1,16 +1,60 @@
 // `jamflow run`: one state point (options map onto jamflow::RunOptions).
 #include <fmt/format.h>
 
+#include <cstdio>
+#include <exception>
 #include <memory>
+#include <string>
 
 #include "commands.hpp"
 #include "jamflow/config.hpp"
+#include "jamflow/errors.hpp"
 #include "jamflow/run.hpp"
+#include "launch.hpp"
+
+#ifdef JAMFLOW_HAVE_MPI
+#include "jamflow/parallel/distributed_run.hpp"
+#endif
 
 namespace jamflow::cli {
 
+namespace {
+
+// One state point: in this process, or, started by mpirun / srun with several ranks, over them.
+int runPoint(RunOptions opts, const std::string& grid) {
+  if (launchedRanks() == 1) {
+    if (!grid.empty()) throw InputError("--grid applies to a run over MPI ranks (mpirun -np R jamflow run ...)");
+    return runCommand(opts);
+  }
+#ifdef JAMFLOW_HAVE_MPI
+  parallel::DistributedRun stepper(MPI_COMM_WORLD, grid);
+  opts.stepper = &stepper;
+  try {
+    return runCommand(opts);
+  } catch (const std::exception& e) {
+    // Until the ranks step together, every failure is every rank's (or agreed on, run.cpp): main reports it.
+    // After that, the other ranks wait in a collective: one line, then the whole job ends with the code.
+    if (!stepper.started()) throw;
+    const bool numerical = dynamic_cast<const NumericalError*>(&e) != nullptr;
+    std::fprintf(stderr, numerical ? "jamflow: numerical failure: %s (the last good checkpoint is kept)\n"
+                                   : "jamflow: error: %s\n",
+                 e.what());
+    std::fflush(stderr);
+    MPI_Abort(MPI_COMM_WORLD, numerical ? 3 : 2);
+    return numerical ? 3 : 2;
+  }
+#else
+  throw InputError(fmt::format("started as one of {} MPI ranks, but this jamflow was built without MPI (install "
+                               "libopenmpi-dev and rebuild); start jamflow once, with --threads for the cores",
+                               launchedRanks()));
+#endif
+}
+
+}  // namespace
+
 void registerRun(CLI::App& app, Action& action) {
   auto run = std::make_shared<RunOptions>();
+  auto grid = std::make_shared<std::string>();
   const std::string keys_help =
       "Config keys (TOML [section] key = value, or --set section.key=value; unknown keys are errors):\n" +
       configKeysHelp();
@@ -29,7 +73,10 @@ void registerRun(CLI::App& app, Action& action) {
   cmd->add_flag("--resume", run->resume, "Continue the run in DIR from its last checkpoint");
   cmd->add_flag("--force", run->force, "Replace the results in an existing DIR");
   cmd->add_flag("--quiet", run->quiet, "No progress line");
-  cmd->callback([run, &action] { action = [run] { return runCommand(*run); }; });
+  cmd->add_option("--grid", *grid,
+                  "Under mpirun -np R: the processor grid PXxPYxPZ (PX PY PZ = R; default: the least halo, "
+                  "docs/parallel.md)");
+  cmd->callback([run, grid, &action] { action = [run, grid] { return runPoint(*run, *grid); }; });
 }
 
 }  // namespace jamflow::cli

@@ -13,7 +13,12 @@
 #include "commands.hpp"
 #include "jamflow/build_info.hpp"
 #include "jamflow/errors.hpp"
+#include "launch.hpp"
 #include "version.hpp"
+
+#ifdef JAMFLOW_HAVE_MPI
+#include <mpi.h>
+#endif
 
 namespace {
 
@@ -29,26 +34,47 @@ void shortOpenMpSpin(char** argv) {
   ::execv("/proc/self/exe", argv);  // returns only on failure: go on with libgomp's default spin
 }
 
-// How many ranks the launcher started (mpirun / mpiexec of Open MPI or MPICH, Slurm's srun), from the
-// variables each sets in every rank's environment; 1 when none is set.
-int launchedRanks() {
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"}) {
-    const char* v = std::getenv(name);
-    if (v && std::atoi(v) > 1) return std::atoi(v);
+#ifdef JAMFLOW_HAVE_MPI
+// MPI for the process's life when it is one of several ranks (mpirun -np R jamflow run ...).
+struct MpiScope {
+  bool on = false;
+  MpiScope(bool needed, int& argc, char**& argv) : on(needed) {
+    if (on) MPI_Init(&argc, &argv);
   }
-  return 1;
-}
+  ~MpiScope() { finish(); }
+  void finish() {
+    if (on) MPI_Finalize();
+    on = false;
+  }
+  MpiScope(const MpiScope&) = delete;
+  MpiScope& operator=(const MpiScope&) = delete;
+};
+#endif
 
 }  // namespace
 
 int main(int argc, char** argv) {
   shortOpenMpSpin(argv);
+  using jamflow::cli::launchedRank;
+  using jamflow::cli::launchedRanks;
+  const int ranks = launchedRanks();
+  // One line per failure: with several ranks, rank 0 says it (the others fail alike, or agreed to stop).
+  const bool speaks = launchedRank() == 0;
+  const bool is_run = argc > 1 && std::string(argv[1]) == "run";
+#ifdef JAMFLOW_HAVE_MPI
+  MpiScope mpi(ranks > 1 && is_run, argc, argv);
+#endif
   CLI::App app{"jamflow: rheology and dynamical heterogeneity of sheared frictionless beads (Lees-Edwards MD)"};
   app.require_subcommand(1);
   // --version: the version, the commit built, and which copy of the library (kernel width) this machine loaded.
   app.set_version_flag("--version", [] {
     return std::string("jamflow ") + jamflow::cli::version() + " (commit " + jamflow::cli::gitCommit() + ")\n" +
-           "library: " + jamflow::describeBuild();
+           "library: " + jamflow::describeBuild() +
+#ifdef JAMFLOW_HAVE_MPI
+           "\nmpi: built with MPI (mpirun -np R jamflow run: one state point over R ranks)";
+#else
+           "\nmpi: built without MPI";
+#endif
   });
   jamflow::cli::Action action;
   jamflow::cli::registerRun(app, action);
@@ -78,34 +104,37 @@ int main(int argc, char** argv) {
   }
   // Error paths end with std::_Exit: every result file is already synced or closed by then, and skipping the
   // atexit handlers keeps a library whose file failed mid-write (HDF5 on a full disk) from crashing at exit.
-  auto fail = [](int code) {
+  auto fail = [&](int code) {
     std::fflush(stderr);
     std::fflush(stdout);
+#ifdef JAMFLOW_HAVE_MPI
+    mpi.finish();
+#endif
     std::_Exit(code);
   };
-  // Several ranks would each run the whole state point into the same directory: until the domain
-  // decomposition runs a point over ranks (docs/parallel.md), one line instead.
-  if (const int ranks = launchedRanks(); ranks > 1) {
-    std::fprintf(stderr,
-                 "jamflow: error: started as one of %d MPI ranks, but a state point runs in one process (the "
-                 "decomposition over ranks is not available yet, docs/parallel.md); start jamflow once, with "
-                 "--threads for the cores\n",
-                 ranks);
+  // Several ranks run one state point (jamflow run); other commands would each do the whole work into the same
+  // directory.
+  if (ranks > 1 && !is_run) {
+    if (speaks)
+      std::fprintf(stderr,
+                   "jamflow: error: started as one of %d MPI ranks: only 'jamflow run' runs over ranks (a study "
+                   "over ranks, --ranks-per-point, is not available yet, docs/parallel.md); start this command "
+                   "once, with --threads for the cores\n",
+                   ranks);
     return 2;
-  }
-  try {
+  }  try {
     if (action) return action();
   } catch (const jamflow::InputError& e) {
-    std::fprintf(stderr, "jamflow: error: %s\n", e.what());
+    if (speaks) std::fprintf(stderr, "jamflow: error: %s\n", e.what());
     fail(2);
   } catch (const jamflow::NumericalError& e) {
-    std::fprintf(stderr, "jamflow: numerical failure: %s (the last good checkpoint is kept)\n", e.what());
+    if (speaks) std::fprintf(stderr, "jamflow: numerical failure: %s (the last good checkpoint is kept)\n", e.what());
     fail(3);
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "jamflow: error: out of memory\n");
     fail(2);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "jamflow: error: %s\n", e.what());
+    if (speaks) std::fprintf(stderr, "jamflow: error: %s\n", e.what());
     fail(2);
   }
   return 0;

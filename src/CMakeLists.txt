@@ -131,7 +131,12 @@ endif()
 
 # The MPI exchange of the domain decomposition (docs/parallel.md), for this machine's copy like the tests.
 if(JAMFLOW_HAVE_MPI)
-  add_library(jamflow_mpi STATIC jamflow/parallel/halo_exchange.cpp jamflow/parallel/migration.cpp
-              jamflow/parallel/distributed_system.cpp)
+  set(JAMFLOW_MPI_SOURCES jamflow/parallel/halo_exchange.cpp jamflow/parallel/migration.cpp
+      jamflow/parallel/distributed_system.cpp jamflow/parallel/distributed_run.cpp)
+  add_library(jamflow_mpi STATIC ${JAMFLOW_MPI_SOURCES})
   target_link_libraries(jamflow_mpi PUBLIC jamflow_core MPI::MPI_CXX PRIVATE jamflow_warnings)
+  # The CLI's copy: compiled like the CLI (the portable build's baseline level) and linked to its library. The
+  # parallel code reads the list only through library functions (ellRow, restore), never the lane layout.
+  add_library(jamflow_mpi_cli STATIC ${JAMFLOW_MPI_SOURCES})
+  target_link_libraries(jamflow_mpi_cli PUBLIC jamflow_cli_core MPI::MPI_CXX PRIVATE jamflow_warnings)
 endif()

@@ -105,6 +105,8 @@ class NeighborList {
   // With a split, each thread takes its blocks' groups (the ones its drift packed).
   void partitionNear(const KernelParticle* P, const LeesEdwardsBox& box, const WorkSplit* split = nullptr);
   std::size_t builds() const { return builds_; }
+  // For a copy that mirrors another list's storage order without its rows (rank 0's view of a distributed run).
+  void setBuildCount(std::uint64_t builds) { builds_ = builds; }
   double buildStrain() const { return build_strain_; }
 
   // Checkpoint form (the list is part of the exact state: its order fixes summation order): per particle

@@ -99,6 +99,27 @@ int runCommand(const RunOptions& opts) {
   if (opts.resume && !opts.from_dir.empty()) throw InputError("--resume and --from exclude each other");
   if (opts.threads < 0) throw InputError(fmt::format("--threads {} must be >= 1", opts.threads));
   const RunDirectory dir(opts.output_dir);
+  // Over several processes (opts.stepper), rank 0 alone takes the directory, writes and prints; what only it
+  // does and can fail is collected here and agreed on before the ranks go on together.
+  PointStepper* const stepper = opts.stepper;
+  const bool writer = stepper == nullptr || stepper->writes();
+  const bool quiet = opts.quiet || !writer;
+  std::string writer_error;
+  auto asWriter = [&](const auto& write) {
+    if (!writer || !writer_error.empty()) return;
+    if (stepper == nullptr) return write();
+    try {
+      write();
+    } catch (const InputError& e) {
+      writer_error = e.what();
+    }
+  };
+  auto allWell = [&] {  // false: this rank returns (rank 0 throws its error)
+    if (stepper == nullptr || stepper->allOk(writer_error.empty())) return true;
+    if (!writer_error.empty()) throw InputError(writer_error);
+    if (writer) throw InputError("the set-up failed on another rank");
+    return false;
+  };
   // Installed before the set-up so that a signal during start-up is honoured at the first step.
   g_signal.store(0);
   std::signal(SIGINT, onSignal);
@@ -119,15 +140,20 @@ int runCommand(const RunOptions& opts) {
   }
 
   const bool exists = fs::exists(opts.output_dir);
-  if (exists && !fs::is_directory(opts.output_dir))
-    throw InputError(fmt::format("output '{}' exists and is not a directory", opts.output_dir));
-  if (!exists && opts.resume) throw InputError(fmt::format("--resume: no run directory '{}'", opts.output_dir));
-  // One writer per run directory, from here to the end of the run (a study's point included: it comes here).
-  // Taken before the directory is looked at, so that two runs started together cannot both find it new.
-  const DirectoryLock lock(opts.output_dir, "run");
-  if (!opts.resume && !opts.force && !directoryEmptyButLock(opts.output_dir))
-    throw InputError(fmt::format("output directory '{}' exists: use --resume to continue it or --force to replace it",
-                                 opts.output_dir));
+  std::optional<DirectoryLock> lock;
+  asWriter([&] {
+    if (exists && !fs::is_directory(opts.output_dir))
+      throw InputError(fmt::format("output '{}' exists and is not a directory", opts.output_dir));
+    if (!exists && opts.resume) throw InputError(fmt::format("--resume: no run directory '{}'", opts.output_dir));
+    // One writer per run directory, from here to the end of the run (a study's point included: it comes here).
+    // Taken before the directory is looked at, so that two runs started together cannot both find it new.
+    lock.emplace(opts.output_dir, "run");
+    if (!opts.resume && !opts.force && !directoryEmptyButLock(opts.output_dir))
+      throw InputError(fmt::format("output directory '{}' exists: use --resume to continue it or --force to replace "
+                                   "it",
+                                   opts.output_dir));
+  });
+  if (!allWell()) return 2;
   if (opts.resume) {  // the run's own config, which the given one may only repeat
     const Config stored = loadConfigFile(dir.path("config.toml"));
     if (opts.config_path.empty() && opts.overrides.empty()) {
@@ -144,13 +170,14 @@ int runCommand(const RunOptions& opts) {
   int threads_now = opts.threads;
   if (threads_now <= 0) {
     const char* env = std::getenv("OMP_NUM_THREADS");
-    const int cores = std::max(1, omp_get_num_procs());
+    // Ranks on one machine share its cores.
+    const int cores = std::max(1, omp_get_num_procs() / (stepper ? stepper->ranksHere() : 1));
     if (env && std::atoi(env) > 0) {
       threads_now = std::atoi(env);
     } else {
       const std::int64_t n = cfg.n;
       threads_now = usefulThreads(n, cores);
-      if (threads_now < cores && !opts.quiet)
+      if (threads_now < cores && !quiet)
         std::fprintf(stderr, "jamflow: N = %lld runs on %d of %d cores: one more thread would gain under %.0f %% at "
                      "this size (--threads overrides)\n",
                      static_cast<long long>(n), threads_now, cores, 100 * kMinThreadGain);
@@ -174,10 +201,12 @@ int runCommand(const RunOptions& opts) {
     deserializeCheckpointFile(resumed_from, sys, state);
     const std::string current = dir.path("checkpoint.bin");
     if (resumed_from != current && fileExists(current)) {
-      // checkpoint.bin is unreadable: keep it for inspection, but never let it replace the good previous one.
-      replaceFile(current, dir.path("checkpoint.bin.corrupt"));
-      std::fprintf(stderr, "jamflow: warning: checkpoint.bin was unreadable (kept as checkpoint.bin.corrupt); resumed "
-                           "from checkpoint.prev.bin\n");
+      asWriter([&] {
+        // checkpoint.bin is unreadable: keep it for inspection, but never let it replace the good previous one.
+        replaceFile(current, dir.path("checkpoint.bin.corrupt"));
+        std::fprintf(stderr, "jamflow: warning: checkpoint.bin was unreadable (kept as checkpoint.bin.corrupt); "
+                             "resumed from checkpoint.prev.bin\n");
+      });
     }
     std::error_code size_ec;
     const auto thermo_size = fs::file_size(dir.path("thermo.csv"), size_ec);
@@ -189,17 +218,17 @@ int runCommand(const RunOptions& opts) {
     if (const std::string key = cfg.firstPhysicsDifference(in_ckpt); !key.empty())
       throw InputError(fmt::format("--resume: checkpoint '{}' belongs to a run with a different {}", resumed_from, key));
   } else {
-    auto createOutput = [&] {
+    auto createOutput = [&] { asWriter([&] {
       std::error_code ec;
       fs::create_directories(opts.output_dir, ec);
       if (ec) throw InputError(fmt::format("cannot create output directory '{}': {}", opts.output_dir, ec.message()));
       const std::string probe = dir.path(".jamflow-write-test");
       writeFileAtomically(probe, "");
       fs::remove(probe, ec);
-    };
+    }); };
     if (imported) {
       loadInterchangeState(sys, *imported);
-      if (!opts.quiet)
+      if (!quiet)
         std::fprintf(stderr, "jamflow: --from %s: N = %zu, L = %.10g, Lees-Edwards offset %.10g; lab velocities taken "
                      "at shear rate %.6g\n", opts.from_dir.c_str(), imported->size(), imported->box_length,
                      imported->offset, imported->shear_rate);
@@ -228,12 +257,14 @@ int runCommand(const RunOptions& opts) {
       createOutput();
     } else {
       createOutput();  // before the (possibly long) relaxation: fail early on an unwritable directory
-      sys.initialiseRandom(static_cast<std::uint64_t>(cfg.seed), opts.quiet);
+      sys.initialiseRandom(static_cast<std::uint64_t>(cfg.seed), quiet);
     }
-    if (opts.force)
-      for (const char* name : {"thermo.csv", "summary.json", "trajectory.h5", "checkpoint.bin", "checkpoint.prev.bin"})
-        fs::remove(dir.path(name));
-    writeFileAtomically(dir.path("config.toml"), cfg.toToml());
+    asWriter([&] {
+      if (opts.force)
+        for (const char* name : {"thermo.csv", "summary.json", "trajectory.h5", "checkpoint.bin", "checkpoint.prev.bin"})
+          fs::remove(dir.path(name));
+      writeFileAtomically(dir.path("config.toml"), cfg.toToml());
+    });
     state.config_toml = cfg.toToml();
   }
 
@@ -243,17 +274,30 @@ int runCommand(const RunOptions& opts) {
                      snapshot_every = schedule.snapshot_every;
   const double run_rate_dt = schedule.rate_dt;
 
-  OnTheFlyAnalysis analysis(cfg, sys);
-  if (opts.resume) {
-    analysis.loadState(state.analysis);
+  // The analysis and the files are rank 0's (a rank-0 mirror of the whole state feeds them: step() below).
+  std::optional<OnTheFlyAnalysis> analysis_storage;
+  if (writer) analysis_storage.emplace(cfg, sys);
+  OnTheFlyAnalysis* analysis = writer ? &*analysis_storage : nullptr;
+  if (opts.resume && writer) {
+    analysis->loadState(state.analysis);
     std::vector<double>().swap(state.analysis);  // loaded: the analysis holds it now
   }
 
   AppendFile thermo;
-  thermo.open(dir.path("thermo.csv"), opts.resume ? state.thermo_bytes : 0);
-  if (!opts.resume) thermo.append(ThermoSample::csvHeader());
   TrajectoryWriter traj;
-  if (snapshot_every > 0) traj.open(dir.path("trajectory.h5"), sys, cfg, opts.resume, state.frames);
+  asWriter([&] {
+    thermo.open(dir.path("thermo.csv"), opts.resume ? state.thermo_bytes : 0);
+    if (!opts.resume) thermo.append(ThermoSample::csvHeader());
+    if (snapshot_every > 0) traj.open(dir.path("trajectory.h5"), sys, cfg, opts.resume, state.frames);
+  });
+  if (!allWell()) return 2;
+  if (stepper != nullptr) stepper->start(sys);
+  // One step of the point (in this process, or over the ranks; then rank 0's `sys` mirrors the state whenever
+  // it is read: thermo rows, the correlators' samples, snapshots, checkpoints).
+  auto stepsDone = [&] { return stepper != nullptr ? stepper->stepCount() : sys.stepCount(); };
+  auto stepOnce = [&](bool measure, bool observed) {
+    return stepper != nullptr ? stepper->step(measure, observed) : sys.step(measure, observed);
+  };
 
   const auto t0 = std::chrono::steady_clock::now();
   const double wall_before = state.wall_seconds;
@@ -267,21 +311,25 @@ int runCommand(const RunOptions& opts) {
   double measured_wall = 0.0;
   std::int64_t measured_steps = 0;
   auto sampleNow = [&](const ContactMeasures& m) {
+    if (!writer) return;
     thermo.append(recordThermoRow(sys, m, schedule, state).csvRow(!state.thermo_without_order));
     sys.checkHealth(m.max_overlap);
   };
+  auto checkpointNow = [&] {  // (over ranks, `sys` mirrors the state with its rows by then)
+    if (writer) writeCheckpoint(dir, sys, state, thermo, *analysis, wall());
+  };
 
   if (sys.stepCount() == 0 && state.samples.empty()) {
-    sampleNow(sys.evaluateForces(true));
+    sampleNow(stepper != nullptr ? stepper->evaluateForces(true) : sys.evaluateForces(true));
     // A checkpoint right after the set-up: the (possibly long) relaxation is never lost, and a blow-up in
     // the first interval still leaves a good state to inspect.
-    if (checkpoint_every > 0) writeCheckpoint(dir, sys, state, thermo, analysis, wall());
+    if (checkpoint_every > 0) checkpointNow();
   }
 
   int exit_code = 0;
   try {
-    while (sys.stepCount() < total_steps) {
-      const std::int64_t next = sys.stepCount() + 1;
+    while (stepsDone() < total_steps) {
+      const std::int64_t next = stepsDone() + 1;
       const bool measure = schedule.thermoAt(next);
       const bool snapshot_now = snapshot_every > 0 && next % snapshot_every == 0;
       const bool checkpoint_now = checkpoint_every > 0 && next % checkpoint_every == 0 && next != total_steps;
@@ -296,29 +344,39 @@ int runCommand(const RunOptions& opts) {
         }
       }
       const auto ts0 = std::chrono::steady_clock::now();
-      const ContactMeasures m = sys.step(measure, observed);
+      const ContactMeasures m = stepOnce(measure, observed);
       if (next > warmup_steps) {
         measured_wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - ts0).count();
         ++measured_steps;
       }
+      int sig = g_signal.load();
+      if (stepper != nullptr) {
+        // Every rank stops on the same step; rank 0 says when it reads the state (a checkpoint brings the rows).
+        bool wanted = writer && (measure || snapshot_now || analysis->samplesAt(next, next > warmup_steps));
+        stepper->agree(sig, wanted);
+        if (wanted || checkpoint_now || sig != 0)
+          stepper->mirror(sys, checkpoint_now || sig != 0);
+        else
+          sys.setStepCount(next);  // what the analysis schedules by; the state is not read on this step
+      }
       if (measure) sampleNow(m);
-      analysis.sample(sys, next > warmup_steps);
-      if (snapshot_now) {
-        analysis.snapshot(sys, next > warmup_steps);
+      if (writer) analysis->sample(sys, next > warmup_steps);
+      if (snapshot_now && writer) {
+        analysis->snapshot(sys, next > warmup_steps);
         traj.writeFrame(sys, static_cast<double>(next) * run_rate_dt);
         state.frames = traj.frames();
       }
-      if (checkpoint_now) writeCheckpoint(dir, sys, state, thermo, analysis, wall());
-      if (const int sig = g_signal.load(); sig != 0) {
-        sys.settle();
-        writeCheckpoint(dir, sys, state, thermo, analysis, wall());
-        if (!opts.quiet)
+      if (checkpoint_now && sig == 0) checkpointNow();
+      if (sig != 0) {
+        if (stepper == nullptr) sys.settle();
+        checkpointNow();
+        if (!quiet)
           std::fprintf(stderr, "%sjamflow: caught signal %d at step %lld: checkpoint written; continue with --resume\n",
                        progress_tty ? "\n" : "", sig, static_cast<long long>(next));
         exit_code = 128 + sig;
         break;
       }
-      if (!opts.quiet) {
+      if (!quiet) {
         const auto now = std::chrono::steady_clock::now();
         if (now - last_progress > progress_every || next == total_steps) {
           last_progress = now;
@@ -342,8 +400,10 @@ int runCommand(const RunOptions& opts) {
     thermo.sync();
     throw;
   }
-  if (!opts.quiet && progress_tty) std::fprintf(stderr, "\n");
+  if (!quiet && progress_tty) std::fprintf(stderr, "\n");
   if (exit_code != 0) return exit_code;
+  if (stepper != nullptr) stepper->mirror(sys, true);  // the final state, for the summary and the checkpoint
+  if (!writer) return 0;
 
   // Summary over the measured window.
   const std::size_t nsamp = state.samples.size() / ThermoSample::kFields;
@@ -371,7 +431,7 @@ int runCommand(const RunOptions& opts) {
   const double ns_per = measured_steps > 0 ? measured_wall / static_cast<double>(measured_steps) / static_cast<double>(cfg.n) * 1e9 : NAN;
   std::string layer_list;
   for (int l = 0; l < kLayers; ++l) layer_list += fmt::format("{}{}", l ? ", " : "", jsonNumber(mean_layers[l]));
-  std::string extra = analysis.summaryJson();
+  std::string extra = analysis->summaryJson();
   if (!extra.empty()) extra = "  " + extra + ",\n";
   const std::string json = fmt::format(
       "{{\n{}{}  \"energy_balance\": {},\n  \"max_profile_deviation\": {},\n"
@@ -381,14 +441,14 @@ int runCommand(const RunOptions& opts) {
       extra, thermo_json, jsonNumber(balance), jsonNumber(deviation), layer_list, series.front().size(), total_steps,
       jsonNumber(cfg.strain), cfg.n, jsonNumber(sys.box().length()), jsonNumber(cfg.rate), sys.neighborList().builds(),
       jsonNumber(total_wall), jsonNumber(ns_per), threads_most);
-  writeCheckpoint(dir, sys, state, thermo, analysis, total_wall);
+  writeCheckpoint(dir, sys, state, thermo, *analysis, total_wall);
   thermo.close();
   traj.close();
-  analysis.writeResults(dir.dir());
+  analysis->writeResults(dir.dir());
   writeFileAtomically(dir.path("summary.json"), json);
-  if (const std::string w = analysis.orderingWarning(); !w.empty())
+  if (const std::string w = analysis->orderingWarning(); !w.empty())
     std::fprintf(stderr, "jamflow: warning: %s\n", w.c_str());
-  if (!opts.quiet)
+  if (!quiet)
     std::fprintf(stderr, "jamflow: done: S = %.5g +- %.2g, P = %.5g +- %.2g, T = %.5g +- %.2g, z = %.4g; %s\n", S.mean,
                  S.err, P.mean, P.err, T.mean, T.err, z.mean, dir.path("summary.json").c_str());
   return 0;

@@ -14,6 +14,32 @@
 
 namespace jamflow {
 
+class System;
+struct ContactMeasures;
+
+// How runCommand steps its state point when it runs over several processes (parallel/distributed_run.hpp:
+// MPI ranks). Every rank runs runCommand with the same options; rank 0 (writes()) alone takes the directory,
+// writes every file and prints. Every other call is collective: all ranks make it, in the same order.
+class PointStepper {
+ public:
+  virtual ~PointStepper() = default;
+  virtual bool writes() const = 0;
+  virtual int ranks() const = 0;
+  // Ranks on this machine (they share its cores).
+  virtual int ranksHere() const = 0;
+  // Whether every rank's `ok` holds; a rank that failed its set-up (rank 0: the directory) says false.
+  virtual bool allOk(bool ok) = 0;
+  // From the whole state, the same on every rank (settled): each rank takes its part.
+  virtual void start(const System& whole) = 0;
+  virtual ContactMeasures evaluateForces(bool measure) = 0;
+  virtual ContactMeasures step(bool measure, bool observed) = 0;
+  virtual std::int64_t stepCount() const = 0;
+  // After a step: the largest of the ranks' signals (0: none), and whether rank 0 asked for the state.
+  virtual void agree(int& signal, bool& state_wanted) = 0;
+  // On rank 0, `whole` becomes the state of the distributed run (with the list rows when `rows`: checkpoints).
+  virtual void mirror(System& whole, bool rows) = 0;
+};
+
 struct RunOptions {
   std::string config_path;             // empty: built-in defaults
   std::string output_dir;
@@ -28,6 +54,8 @@ struct RunOptions {
   bool resume = false;
   bool force = false;
   bool quiet = false;
+  // Set when the point runs over several processes (mpirun -np R jamflow run …; docs/parallel.md).
+  PointStepper* stepper = nullptr;
 };
 
 int runCommand(const RunOptions& opts);

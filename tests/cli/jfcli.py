@@ -42,6 +42,13 @@ CRASH_PATTERNS = re.compile(
 )
 
 
+def printed_unit(text):
+    """One unit of the last printed digit of a number as written in thermo.csv."""
+    mant, _, exp = text.lower().partition("e")
+    decimals = len(mant.split(".", 1)[1]) if "." in mant else 0
+    return 10.0 ** ((int(exp) if exp else 0) - decimals)
+
+
 def set_args(overrides):
     out = []
     for k, v in overrides.items():

@@ -2,10 +2,12 @@
 """jamflow started by an MPI launcher (app/main.cpp: launchedRanks).
 
   python3 test_mpi_launch.py JAMFLOW_BIN WORK_DIR
-Several ranks must not each run the whole state point into one directory: with OMPI_COMM_WORLD_SIZE, PMI_SIZE
-or SLURM_STEP_NUM_TASKS above 1, `run`, `study` and `analyze` exit 2 with one line naming the rank count and
-create nothing. One rank (a launcher with -np 1, or the variables at 1) runs normally. Where Open MPI's mpirun
-is installed, the same with `mpirun --oversubscribe -np 2` and `-np 1`.
+Only `run` runs over several ranks (test_mpi_run.py); other commands would each do the whole work into one
+directory: with OMPI_COMM_WORLD_SIZE, PMI_SIZE or SLURM_STEP_NUM_TASKS above 1, `study` and `analyze` exit 2
+with one line naming the rank count and create nothing, and so does `run` where jamflow was built without MPI
+(jamflow --version says). One rank (a launcher with -np 1, or the variables at 1) runs normally. Where Open
+MPI's mpirun is installed, `mpirun --oversubscribe -np 2 jamflow study` is refused the same way (one line: rank 0
+says it), and `-np 1 jamflow run` runs normally.
 """
 
 import os
@@ -37,9 +39,13 @@ def main():
             problems.append(f"the line does not name {ranks} ranks: {lines[0]!r}")
         return r, problems
 
+    rc, out, err = jf.run("--version")
+    with_mpi = "built with MPI" in out + err
     for var in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"):
         d = os.path.join(work, f"env_{var}")
-        for command in (("run", "-o", d, *set_args(CFG)), ("study", os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "default.toml"), "-o", d + "_study", "--dry-run"),
+        # (A build with MPI starts MPI for `run`, which needs a real launcher: test_mpi_run.py.)
+        run_case = () if with_mpi else (("run", "-o", d, *set_args(CFG)),)
+        for command in (*run_case, ("study", os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "default.toml"), "-o", d + "_study", "--dry-run"),
                         ("analyze", d)):
             _, problems = refused(jf.cmd(*command), {**base, var: "4"}, 4)
             for made in (d, d + "_study"):
@@ -58,15 +64,16 @@ def main():
         return rep.finish()
     launch = [mpirun, "--oversubscribe"] + (["--allow-run-as-root"] if os.geteuid() == 0 else [])
     d2 = os.path.join(work, "mpirun_np2")
-    r = subprocess.run(launch + ["-np", "2"] + [str(a) for a in jf.cmd("run", "-o", d2, *set_args(CFG))], env=base,
-                       capture_output=True, text=True, timeout=120)
+    study = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "default.toml")
+    r = subprocess.run(launch + ["-np", "2"] + [str(a) for a in jf.cmd("study", study, "-o", d2, "--dry-run")],
+                       env=base, capture_output=True, text=True, timeout=120)
     lines = [l for l in r.stderr.splitlines() if l.startswith("jamflow:")]
     problems = [] if r.returncode != 0 else ["mpirun exited 0"]
-    if not lines or any("one of 2 MPI ranks" not in l for l in lines):
+    if len(lines) != 1 or "one of 2 MPI ranks" not in lines[0]:
         problems.append(f"stderr {r.stderr.strip()[-400:]!r}")
     if os.path.exists(d2):
-        problems.append("the run directory was created")
-    rep.check("mpirun_np2", problems, f"mpirun exit {r.returncode}, {len(lines)} refusal line(s)")
+        problems.append("the study directory was created")
+    rep.check("mpirun_np2_study", problems, f"mpirun exit {r.returncode}, {len(lines)} refusal line(s)")
     d1 = os.path.join(work, "mpirun_np1")
     r = subprocess.run(launch + ["-np", "1"] + [str(a) for a in jf.cmd("run", "-o", d1, *set_args(CFG), "--quiet")],
                        env=base, capture_output=True, text=True, timeout=300)

@@ -79,13 +79,6 @@ def loaded(jf, env):
     return (m.group(1), m.group(2)) if rc == 0 and m else (None, (out + err).strip())
 
 
-def printed_unit(text):
-    """One unit of the last printed digit of a number as written in thermo.csv."""
-    mant, _, exp = text.lower().partition("e")
-    decimals = len(mant.split(".", 1)[1]) if "." in mant else 0
-    return 10.0 ** ((int(exp) if exp else 0) - decimals)
-
-
 def compare_thermo(ref_path, got_path):
     with open(ref_path) as f:
         ref = list(csv.reader(f))
@@ -105,7 +98,7 @@ def compare_thermo(ref_path, got_path):
                 if math.isnan(x) != math.isnan(y):
                     problems.append(f"row {i + 1} {name}: {a[j]} vs {b[j]}")
                 continue
-            tol = max(RTOL * scale, printed_unit(a[j]), printed_unit(b[j]))
+            tol = max(RTOL * scale, jfcli.printed_unit(a[j]), jfcli.printed_unit(b[j]))
             if abs(x - y) > tol:
                 problems.append(f"row {i + 1} {name}: {a[j]} vs {b[j]} (tolerance {tol:.2g})")
             elif scale > 0:

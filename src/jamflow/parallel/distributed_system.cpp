@@ -164,8 +164,16 @@ Particles DistributedSystem::gather() {
   return whole;
 }
 
-void DistributedSystem::gatherInto(System& whole) {
+void DistributedSystem::gatherInto(System& whole, bool rows_too) {
   Particles gathered = gather();
+  if (!rows_too) {
+    if (rank_ != 0) return;
+    whole.particles() = std::move(gathered);
+    whole.box() = local_.box();
+    whole.setStepCount(local_.stepCount());
+    whole.neighborList().setBuildCount(local_.neighborList().builds());
+    return;
+  }
   // Each own row as [key, count, near count, partner keys ...], gathered on rank 0 and turned into places in
   // the key order of the gathered particles.
   const Particles& local = local_.particles();

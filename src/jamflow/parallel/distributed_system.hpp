@@ -46,10 +46,10 @@ class DistributedSystem final : public Domain {
   ContactMeasures evaluateForces(bool measure);
   // On rank 0, the whole state (settled) in the single-process storage order; an empty set elsewhere. Collective.
   Particles gather();
-  // On rank 0, `whole` becomes the single process's System at this step: particles, box, step count, and the
-  // list rows with the near prefix and its schedule (what a checkpoint holds). Elsewhere `whole` is untouched.
-  // Collective.
-  void gatherInto(System& whole);
+  // On rank 0, `whole` becomes the single process's System at this step: particles, box, step count, and with
+  // `rows` the list rows with the near prefix and its schedule (what a checkpoint holds; otherwise only the
+  // list's build count, its storage-order version). Elsewhere `whole` is untouched. Collective.
+  void gatherInto(System& whole, bool rows = true);
 
   void maxOverRanks(double* values, int count) override;
   void rebuild(Particles& local, NeighborList& list, const LeesEdwardsBox& box) override;

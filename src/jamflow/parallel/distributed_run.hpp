@@ -1,0 +1,44 @@
+// DistributedRun: runCommand's PointStepper over the ranks of an MPI communicator (run.hpp, docs/parallel.md).
+//   Every rank runs runCommand; the state point is stepped by a DistributedSystem, and rank 0's System mirrors
+//   the whole state (DistributedSystem::gatherInto) on the steps whose state is read, so that every output is
+//   written by rank 0 from the single process's state: thermo.csv, the correlators, trajectory.h5, and
+//   checkpoints that resume on any number of ranks.
+#pragma once
+
+#include <mpi.h>
+
+#include <memory>
+#include <string>
+
+#include "jamflow/decomposition.hpp"
+#include "jamflow/parallel/distributed_system.hpp"
+#include "jamflow/run.hpp"
+
+namespace jamflow::parallel {
+
+class DistributedRun final : public PointStepper {
+ public:
+  // `grid`: "PXxPYxPZ" (--grid), or empty for chooseProcessorGrid.
+  DistributedRun(MPI_Comm comm, std::string grid);
+  bool writes() const override { return rank_ == 0; }
+  int ranks() const override { return size_; }
+  int ranksHere() const override { return ranks_here_; }
+  bool allOk(bool ok) override;
+  void start(const System& whole) override;
+  ContactMeasures evaluateForces(bool measure) override;
+  ContactMeasures step(bool measure, bool observed) override;
+  std::int64_t stepCount() const override;
+  void agree(int& signal, bool& state_wanted) override;
+  void mirror(System& whole, bool rows) override;
+  const ProcessorGrid& grid() const { return grid_; }
+  bool started() const { return parts_ != nullptr; }
+
+ private:
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1, ranks_here_ = 1;
+  std::string grid_text_;
+  ProcessorGrid grid_;
+  std::unique_ptr<DistributedSystem> parts_;
+};
+
+}  // namespace jamflow::parallel
