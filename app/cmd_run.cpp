@@ -32,8 +32,13 @@ int runPoint(RunOptions opts, const std::string& grid) {
   try {
     return runCommand(opts);
   } catch (const std::exception& e) {
-    // Until the ranks step together, every failure is every rank's (or agreed on, run.cpp): main reports it.
-    // After that, the other ranks wait in a collective: one line, then the whole job ends with the code.
+    // Before the ranks agreed on the set-up, this rank's failure joins that agreement (the others are at it
+    // or on their way, and stop too); main prints it on rank 0. Once the ranks step together, the others
+    // wait in a collective: one line, then the whole job ends with the code.
+    if (!stepper.agreed()) {
+      stepper.firstFailure(e.what()[0] != '\0' ? e.what() : "the set-up failed");
+      throw;
+    }
     if (!stepper.started()) throw;
     const bool numerical = dynamic_cast<const NumericalError*>(&e) != nullptr;
     std::fprintf(stderr, numerical ? "jamflow: numerical failure: %s (the last good checkpoint is kept)\n"

@@ -39,7 +39,8 @@ void shortOpenMpSpin(char** argv) {
 struct MpiScope {
   bool on = false;
   MpiScope(bool needed, int& argc, char**& argv) : on(needed) {
-    if (on) MPI_Init(&argc, &argv);
+    int provided = 0;  // OpenMP threads run between MPI calls, which only the main thread makes
+    if (on) MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
   }
   ~MpiScope() { finish(); }
   void finish() {

@@ -54,6 +54,7 @@ class NeighborList {
   // restore until noted): lets the force kernel use one contact distance, with the same bits.
   double uniformContactDistance() const { return uniform_contact_; }
   void noteRadii(const Particles& p);
+  void useGeneralRadii() { uniform_contact_ = 0.0; }  // the path for any radii (a part of a bidisperse system)
   double skin() const { return skin_; }
 
   // Sort particles spatially and rebuild the list. Throws NumericalError if a particle has more than

@@ -99,26 +99,14 @@ int runCommand(const RunOptions& opts) {
   if (opts.resume && !opts.from_dir.empty()) throw InputError("--resume and --from exclude each other");
   if (opts.threads < 0) throw InputError(fmt::format("--threads {} must be >= 1", opts.threads));
   const RunDirectory dir(opts.output_dir);
-  // Over several processes (opts.stepper), rank 0 alone takes the directory, writes and prints; what only it
-  // does and can fail is collected here and agreed on before the ranks go on together.
+  // Over several processes (opts.stepper), rank 0 alone takes the directory, writes and prints. The ranks
+  // agree on the set-up once, before they step together (PointStepper::firstFailure; a rank that fails before
+  // that point joins the agreement from its error path, app/cmd_run.cpp).
   PointStepper* const stepper = opts.stepper;
   const bool writer = stepper == nullptr || stepper->writes();
   const bool quiet = opts.quiet || !writer;
-  std::string writer_error;
   auto asWriter = [&](const auto& write) {
-    if (!writer || !writer_error.empty()) return;
-    if (stepper == nullptr) return write();
-    try {
-      write();
-    } catch (const InputError& e) {
-      writer_error = e.what();
-    }
-  };
-  auto allWell = [&] {  // false: this rank returns (rank 0 throws its error)
-    if (stepper == nullptr || stepper->allOk(writer_error.empty())) return true;
-    if (!writer_error.empty()) throw InputError(writer_error);
-    if (writer) throw InputError("the set-up failed on another rank");
-    return false;
+    if (writer) write();
   };
   // Installed before the set-up so that a signal during start-up is honoured at the first step.
   g_signal.store(0);
@@ -130,6 +118,7 @@ int runCommand(const RunOptions& opts) {
   if (!opts.config_path.empty()) cfg = loadConfigFile(opts.config_path);
   for (const auto& o : opts.overrides) applyOverride(cfg, o);
   cfg.validate();
+  if (stepper != nullptr) stepper->checkConfig(cfg);
   // --from FILE (a LAMMPS data file or a GSD frame; interchange.hpp): the file defines N, L and the diameters.
   std::optional<InterchangeState> imported;
   if (!opts.from_dir.empty() && !opts.resume && isInterchangeFile(opts.from_dir)) {
@@ -153,7 +142,6 @@ int runCommand(const RunOptions& opts) {
                                    "it",
                                    opts.output_dir));
   });
-  if (!allWell()) return 2;
   if (opts.resume) {  // the run's own config, which the given one may only repeat
     const Config stored = loadConfigFile(dir.path("config.toml"));
     if (opts.config_path.empty() && opts.overrides.empty()) {
@@ -290,8 +278,11 @@ int runCommand(const RunOptions& opts) {
     if (!opts.resume) thermo.append(ThermoSample::csvHeader());
     if (snapshot_every > 0) traj.open(dir.path("trajectory.h5"), sys, cfg, opts.resume, state.frames);
   });
-  if (!allWell()) return 2;
-  if (stepper != nullptr) stepper->start(sys);
+  if (stepper != nullptr) {
+    if (const std::string failure = stepper->firstFailure(""); !failure.empty()) throw InputError(failure);
+    stepper->start(sys);
+    if (!writer) sys.particles() = Particles();  // rank 0 alone keeps the whole state (its mirror)
+  }
   // One step of the point (in this process, or over the ranks; then rank 0's `sys` mirrors the state whenever
   // it is read: thermo rows, the correlators' samples, snapshots, checkpoints).
   auto stepsDone = [&] { return stepper != nullptr ? stepper->stepCount() : sys.stepCount(); };
@@ -366,7 +357,7 @@ int runCommand(const RunOptions& opts) {
         traj.writeFrame(sys, static_cast<double>(next) * run_rate_dt);
         state.frames = traj.frames();
       }
-      if (checkpoint_now && sig == 0) checkpointNow();
+      if (checkpoint_now) checkpointNow();
       if (sig != 0) {
         if (stepper == nullptr) sys.settle();
         checkpointNow();

@@ -15,6 +15,7 @@
 namespace jamflow {
 
 class System;
+struct Config;
 struct ContactMeasures;
 
 // How runCommand steps its state point when it runs over several processes (parallel/distributed_run.hpp:
@@ -27,9 +28,12 @@ class PointStepper {
   virtual int ranks() const = 0;
   // Ranks on this machine (they share its cores).
   virtual int ranksHere() const = 0;
-  // Whether every rank's `ok` holds; a rank that failed its set-up (rank 0: the directory) says false.
-  virtual bool allOk(bool ok) = 0;
-  // From the whole state, the same on every rank (settled): each rank takes its part.
+  // Checks what depends on the resolved config (the processor grid against the cells); InputError alike on all.
+  virtual void checkConfig(const Config& cfg) = 0;
+  // Called once by every rank: with its error if its set-up failed, else "". Returns "" when every rank's set-up
+  // succeeded, else the error of the lowest rank that failed (every rank then stops).
+  virtual std::string firstFailure(const std::string& error) = 0;
+  // From the whole state, the same on every rank (settled; checked): each rank takes its part.
   virtual void start(const System& whole) = 0;
   virtual ContactMeasures evaluateForces(bool measure) = 0;
   virtual ContactMeasures step(bool measure, bool observed) = 0;

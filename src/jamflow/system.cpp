@@ -166,6 +166,7 @@ void System::setDomain(Domain* domain) {
   settle();
   domain_ = domain;
   packed_.resize(p_.size());
+  packed_.shrink_to_fit();  // a rank's part of a copy of the whole
   packed_stale_ = true;
 }
 

@@ -11,7 +11,8 @@ Against the same point run in one process (--threads 1):
 - kill -9 of one rank of an R = 3 run, then --resume on 2 ranks: the same comparison (a longer run);
 - SIGTERM to an R = 2 run (mpirun passes it on: one "caught signal" line from rank 0, every rank exits 143),
   then --resume in one process: the same comparison;
-- --grid that does not match R: exit 2, one line, nothing created.
+- the output directory exists (only rank 0 looks): exit 2, one line, nothing changed; --grid that does not
+  match R, or more ranks along an axis than cells: exit 2, one line, nothing created.
 Skipped where Open MPI's mpirun is not installed or jamflow was built without MPI (jamflow --version).
 """
 
@@ -121,11 +122,16 @@ def main():
         return rep.finish()
     env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMI_", "SLURM_"))}
     env["OMP_NUM_THREADS"] = "1"
+    # Under the sanitizer build: Open MPI 4.1 leaves blocks allocated at MPI_Finalize (tests/mpi/CMakeLists.txt);
+    # the leak check stays on for the runs in one process.
+    mpi_env = dict(env)
+    if "ASAN_OPTIONS" in mpi_env:
+        mpi_env["ASAN_OPTIONS"] += ":detect_leaks=0"
     launch = [mpirun, "--oversubscribe"] + (["--allow-run-as-root"] if os.geteuid() == 0 else [])
     args = set_args(CFG)
 
     def mpi(ranks, *cmd, **kw):
-        return subprocess.run(launch + ["-np", str(ranks)] + [str(a) for a in jf.cmd(*cmd)], env=env,
+        return subprocess.run(launch + ["-np", str(ranks)] + [str(a) for a in jf.cmd(*cmd)], env=mpi_env,
                               capture_output=True, text=True, timeout=kw.get("timeout", 300))
 
     ref = os.path.join(work, "single")
@@ -166,7 +172,7 @@ def main():
     # kill -9 of one rank at R = 3 once a checkpoint past the start exists, then --resume on 2 ranks.
     d = os.path.join(work, "killed")
     p = subprocess.Popen(launch + ["-np", "3"] + [str(a) for a in jf.cmd("run", "-o", d, *long_args, "--threads",
-                         "1", "--quiet")], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                         "1", "--quiet")], env=mpi_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 
     def rows():
         try:
@@ -192,7 +198,7 @@ def main():
     # SIGTERM to an R = 2 run (mpirun forwards it), then --resume in one process.
     d = os.path.join(work, "term")
     p = subprocess.Popen(launch + ["-np", "2"] + [str(a) for a in jf.cmd("run", "-o", d, *long_args, "--threads",
-                         "1")], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                         "1")], env=mpi_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     jfcli.wait_for(lambda: os.path.exists(os.path.join(d, "checkpoint.bin")) and os.path.exists(
         os.path.join(d, "thermo.csv")) and sum(1 for _ in open(os.path.join(d, "thermo.csv"))) > 300, 120)
     p.send_signal(signal.SIGTERM)
@@ -210,6 +216,26 @@ def main():
                         f"{err_text[-300:]!r}")
     rep.check("sigterm_then_resume_alone", problems, f"mpirun exit {p.returncode}, {len(caught)} 'caught signal' "
               f"line(s); {detail}")
+
+    # Rank 0 alone finds the directory taken: every rank stops (exit 2), one line, the directory untouched.
+    r = mpi(2, "run", "-o", ref, *args, "--threads", "1")
+    lines = [l for l in r.stderr.splitlines() if l.startswith("jamflow:")]
+    problems = [] if r.returncode == 2 else [f"exit {r.returncode}, expected 2"]
+    if len(lines) != 1 or "exists" not in lines[0]:
+        problems.append(f"expected one line saying the directory exists: {r.stderr[-300:]!r}")
+    again, _ = compare_to_single(ref, ref)
+    rep.check("existing_directory", problems + again, lines[0] if lines else "")
+
+    # A grid finer than the cells (found from the config, before anything is written).
+    d = os.path.join(work, "fine_grid")
+    r = mpi(4, "run", "-o", d, *args, "--grid", "1x1x4", "--set", "system.n=100")  # 3 cells per side
+    lines = [l for l in r.stderr.splitlines() if l.startswith("jamflow:")]
+    problems = [] if r.returncode == 2 else [f"exit {r.returncode}, expected 2"]
+    if len(lines) != 1:
+        problems.append(f"expected one line: {r.stderr[-300:]!r}")
+    if os.path.exists(d):
+        problems.append("the run directory was created")
+    rep.check("grid_finer_than_cells", problems, lines[0] if lines else "")
 
     # A grid that does not match the ranks.
     d = os.path.join(work, "bad_grid")

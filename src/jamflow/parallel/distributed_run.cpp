@@ -1,10 +1,13 @@
 // DistributedRun: the PointStepper over MPI ranks (distributed_run.hpp).
 #include "jamflow/parallel/distributed_run.hpp"
 
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <utility>
 
+#include "jamflow/config.hpp"
+#include "jamflow/errors.hpp"
 #include "jamflow/neighbor_list.hpp"
 
 namespace jamflow::parallel {
@@ -20,16 +23,52 @@ DistributedRun::DistributedRun(MPI_Comm comm, std::string grid) : comm_(comm), g
   if (!grid_text_.empty()) parseProcessorGrid(grid_text_, size_, std::numeric_limits<int>::max());
 }
 
-bool DistributedRun::allOk(bool ok) {
-  int all = ok ? 1 : 0;
-  MPI_Allreduce(MPI_IN_PLACE, &all, 1, MPI_INT, MPI_MIN, comm_);
-  return all == 1;
+void DistributedRun::checkConfig(const Config& cfg) {
+  if (!grid_text_.empty())
+    parseProcessorGrid(grid_text_, size_, NeighborList::cellsPerSide(cfg.boxLength(), cfg.largeDiameter() + cfg.skin));
 }
+
+std::string DistributedRun::firstFailure(const std::string& error) {
+  agreed_ = true;
+  int first = error.empty() ? size_ : rank_;
+  MPI_Allreduce(MPI_IN_PLACE, &first, 1, MPI_INT, MPI_MIN, comm_);
+  if (first == size_) return "";
+  std::string text = rank_ == first ? error : std::string();
+  unsigned long long length = text.size();
+  MPI_Bcast(&length, 1, MPI_UNSIGNED_LONG_LONG, first, comm_);
+  text.resize(length);
+  MPI_Bcast(text.data(), static_cast<int>(length), MPI_CHAR, first, comm_);
+  return text.empty() ? "the set-up failed on rank " + std::to_string(first) : text;
+}
+
+namespace {
+// FNV-1a over every array of every particle and the box's strain: equal on two ranks only if their states are.
+std::uint64_t stateHash(const System& s) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto add = [&h](const void* data, std::size_t bytes) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < bytes; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  const Particles& p = s.particles();
+  for (const auto* a : p.realArrays()) add(a->data(), a->size() * sizeof(double));
+  for (const auto* a : p.intArrays()) add(a->data(), a->size() * sizeof(std::int32_t));
+  add(p.id.data(), p.id.size() * sizeof(std::int64_t));
+  const double strain = s.box().strain();
+  add(&strain, sizeof strain);
+  return h;
+}
+}  // namespace
 
 void DistributedRun::start(const System& whole) {
   const int cells = NeighborList::cellsPerSide(whole.box().length(), whole.neighborList().listRadius());
   // The same on every rank (the same config): an InputError here is every rank's.
   grid_ = grid_text_.empty() ? chooseProcessorGrid(size_, cells) : parseProcessorGrid(grid_text_, size_, cells);
+  std::uint64_t range[2] = {stateHash(whole), ~stateHash(whole)};  // min and max at once
+  MPI_Allreduce(MPI_IN_PLACE, range, 2, MPI_UINT64_T, MPI_MIN, comm_);
+  if (range[0] != ~range[1])
+    throw InputError("the ranks hold different start states (a checkpoint changed while they read it, or the "
+                     "ranks run different builds or machines of different kinds); start the run again");
+  starting_ = true;
   parts_ = std::make_unique<DistributedSystem>(comm_, whole, grid_);
 }
 

@@ -2,7 +2,9 @@
 //   Every rank runs runCommand; the state point is stepped by a DistributedSystem, and rank 0's System mirrors
 //   the whole state (DistributedSystem::gatherInto) on the steps whose state is read, so that every output is
 //   written by rank 0 from the single process's state: thermo.csv, the correlators, trajectory.h5, and
-//   checkpoints that resume on any number of ranks.
+//   checkpoints that resume on any number of ranks. Before the ranks divide the state they check that they all
+//   hold the same one (a hash of every particle's bits): a rank that read another checkpoint or ran on a
+//   different library copy is found there, not as a silently different trajectory.
 #pragma once
 
 #include <mpi.h>
@@ -23,7 +25,8 @@ class DistributedRun final : public PointStepper {
   bool writes() const override { return rank_ == 0; }
   int ranks() const override { return size_; }
   int ranksHere() const override { return ranks_here_; }
-  bool allOk(bool ok) override;
+  void checkConfig(const Config& cfg) override;
+  std::string firstFailure(const std::string& error) override;
   void start(const System& whole) override;
   ContactMeasures evaluateForces(bool measure) override;
   ContactMeasures step(bool measure, bool observed) override;
@@ -31,7 +34,10 @@ class DistributedRun final : public PointStepper {
   void agree(int& signal, bool& state_wanted) override;
   void mirror(System& whole, bool rows) override;
   const ProcessorGrid& grid() const { return grid_; }
-  bool started() const { return parts_ != nullptr; }
+  // Whether firstFailure was called (the ranks agreed on the set-up), and whether start() began dividing the
+  // state (from then on a failure on one rank leaves the others waiting: the job must end).
+  bool agreed() const { return agreed_; }
+  bool started() const { return starting_; }
 
  private:
   MPI_Comm comm_;
@@ -39,6 +45,7 @@ class DistributedRun final : public PointStepper {
   std::string grid_text_;
   ProcessorGrid grid_;
   std::unique_ptr<DistributedSystem> parts_;
+  bool agreed_ = false, starting_ = false;
 };
 
 }  // namespace jamflow::parallel

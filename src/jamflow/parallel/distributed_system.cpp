@@ -1,10 +1,14 @@
 // DistributedSystem: a System per rank, with its Domain over MPI (distributed_system.hpp).
 #include "jamflow/parallel/distributed_system.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <stdexcept>
 
+#include "jamflow/errors.hpp"
 #include "jamflow/parallel/migration.hpp"
 #include "jamflow/parallel/records.hpp"
 
@@ -112,7 +116,11 @@ DistributedSystem::DistributedSystem(MPI_Comm comm, const System& whole, const P
   }
   local_.particles() = std::move(local);
   local_.neighborList().restore(std::move(rows_here));
-  local_.neighborList().noteRadii(local_.particles());
+  // One contact distance only where the whole system has one radius: a rank of a bidisperse system that happens
+  // to hold one size must take the general path, as the whole system does (Hertz's R_eff rounds otherwise).
+  const auto [lo, hi] = std::minmax_element(all.radius.begin(), all.radius.end());
+  whole_uniform_ = lo != all.radius.end() && *lo == *hi;
+  if (whole_uniform_) local_.neighborList().noteRadii(local_.particles());
   local_.setDomain(this);
 }
 
@@ -241,6 +249,12 @@ void DistributedSystem::maxOverRanks(double* values, int count) {
 }
 
 void DistributedSystem::rebuild(Particles& local, NeighborList& list, const LeesEdwardsBox& box) {
+  // A blown-up state has no cell: say so as the single process's build does, before anything is sent.
+  for (std::size_t k = 0; k < local.size(); ++k)
+    if (is_own_[k] && (!std::isfinite(local.x[k]) || !std::isfinite(local.y[k]) || !std::isfinite(local.z[k])))
+      throw NumericalError(fmt::format("non-finite position of particle {} at a neighbour-list build; likely cause: "
+                                       "run.dt too large for contact.k and shear.rate",
+                                       local.id[k]));
   // This rank's own particles (in key order), then each to the owner of its new cell with its new key.
   const std::size_t n_own = ownCount();
   Particles own;
@@ -258,6 +272,7 @@ void DistributedSystem::rebuild(Particles& local, NeighborList& list, const Lees
   migrate(comm_, decomposition_, box, own, own_keys);
   halo_.build(own, own_keys, box, list.listRadius(), local, keys_, is_own_);
   list.buildWithoutSorting(local, box, is_own_.data());
+  if (!whole_uniform_) list.useGeneralRadii();
 }
 
 void DistributedSystem::refreshGhosts(Particles& local, bool velocities) {

@@ -64,6 +64,7 @@ class DistributedSystem final : public Domain {
   System local_;
   std::vector<std::uint64_t> keys_;  // of the local particles, ascending
   std::vector<char> is_own_;
+  bool whole_uniform_ = false;  // every particle of the whole system has one radius
 };
 
 }  // namespace jamflow::parallel
