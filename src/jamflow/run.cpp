@@ -342,11 +342,16 @@ int runCommand(const RunOptions& opts) {
       }
       int sig = g_signal.load();
       if (stepper != nullptr) {
-        // Every rank stops on the same step; rank 0 says when it reads the state (a checkpoint brings the rows).
-        bool wanted = writer && (measure || snapshot_now || analysis->samplesAt(next, next > warmup_steps));
+        // Every rank stops on the same step; rank 0 says what it reads of the state.
+        using Wanted = PointStepper::Wanted;
+        Wanted wanted = !writer                     ? Wanted::nothing
+                        : measure || snapshot_now   ? Wanted::state
+                        : analysis->samplesAt(next, next > warmup_steps) ? Wanted::correlators
+                                                                         : Wanted::nothing;
         stepper->agree(sig, wanted);
-        if (wanted || checkpoint_now || sig != 0)
-          stepper->mirror(sys, checkpoint_now || sig != 0);
+        if (checkpoint_now || sig != 0) wanted = Wanted::checkpoint;
+        if (wanted != Wanted::nothing)
+          stepper->mirror(sys, wanted);
         else
           sys.setStepCount(next);  // what the analysis schedules by; the state is not read on this step
       }
@@ -393,7 +398,7 @@ int runCommand(const RunOptions& opts) {
   }
   if (!quiet && progress_tty) std::fprintf(stderr, "\n");
   if (exit_code != 0) return exit_code;
-  if (stepper != nullptr) stepper->mirror(sys, true);  // the final state, for the summary and the checkpoint
+  if (stepper != nullptr) stepper->mirror(sys, PointStepper::Wanted::checkpoint);  // for the summary, the checkpoint
   if (!writer) return 0;
 
   // Summary over the measured window.

@@ -38,10 +38,13 @@ class PointStepper {
   virtual ContactMeasures evaluateForces(bool measure) = 0;
   virtual ContactMeasures step(bool measure, bool observed) = 0;
   virtual std::int64_t stepCount() const = 0;
-  // After a step: the largest of the ranks' signals (0: none), and whether rank 0 asked for the state.
-  virtual void agree(int& signal, bool& state_wanted) = 0;
-  // On rank 0, `whole` becomes the state of the distributed run (with the list rows when `rows`: checkpoints).
-  virtual void mirror(System& whole, bool rows) = 0;
+  // What rank 0 reads of the state on a step: nothing, what the correlators sample, the whole state (thermo
+  // rows, snapshots), the whole state with the list rows (checkpoints).
+  enum class Wanted { nothing = 0, correlators = 1, state = 2, checkpoint = 3 };
+  // After a step: the largest of the ranks' signals (0: none) and of what they want (rank 0 alone wants).
+  virtual void agree(int& signal, Wanted& wanted) = 0;
+  // On rank 0, `whole` is brought up to date with the distributed run, as far as `wanted` says.
+  virtual void mirror(System& whole, Wanted wanted) = 0;
 };
 
 struct RunOptions {

@@ -213,9 +213,12 @@ struct DriftArrays {
 // With KickPending, the previous step's closing half kick comes first: v ← v + kick F, as in the kernel.
 // The positions (and radii) are read from the packed records, which hold the same values as x, y, z; with
 // WritePositions the new positions go to x, y, z as well as to the records.
+// Always inlined: called from the vector loop and for the padded last vector, GCC would otherwise make it a call
+// per vector in the hot loop (measured 10 % slower, bench/RESULTS.md).
 template <class S, bool Sllod, bool KickPending, bool WritePositions>
-inline void driftLanes(const DriftArrays& a, std::size_t i, const LeesEdwardsBox& box, double dt, double inv_m,
-                       double kick, typename S::V& max_disp2, typename S::V& max_step2) {
+[[gnu::always_inline]] inline void driftLanes(const DriftArrays& a, std::size_t i, const LeesEdwardsBox& box,
+                                              double dt, double inv_m, double kick, typename S::V& max_disp2,
+                                              typename S::V& max_step2) {
   using V = typename S::V;
   std::uint32_t own[S::W];
   for (unsigned l = 0; l < S::W; ++l) own[l] = NeighborList::kRecordStride * static_cast<std::uint32_t>(i + l);

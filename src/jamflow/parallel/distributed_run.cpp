@@ -78,13 +78,19 @@ ContactMeasures DistributedRun::step(bool measure, bool observed) { return parts
 
 std::int64_t DistributedRun::stepCount() const { return parts_->local().stepCount(); }
 
-void DistributedRun::agree(int& signal, bool& state_wanted) {
-  int v[2] = {signal, state_wanted ? 1 : 0};
+void DistributedRun::agree(int& signal, Wanted& wanted) {
+  int v[2] = {signal, static_cast<int>(wanted)};
   MPI_Allreduce(MPI_IN_PLACE, v, 2, MPI_INT, MPI_MAX, comm_);
   signal = v[0];
-  state_wanted = v[1] != 0;
+  wanted = static_cast<Wanted>(v[1]);
 }
 
-void DistributedRun::mirror(System& whole, bool rows) { parts_->gatherInto(whole, rows); }
+void DistributedRun::mirror(System& whole, Wanted wanted) {
+  using G = DistributedSystem::Gather;
+  if (wanted != Wanted::nothing)
+    parts_->gatherInto(whole, wanted == Wanted::correlators ? G::correlators
+                              : wanted == Wanted::state     ? G::state
+                                                            : G::checkpoint);
+}
 
 }  // namespace jamflow::parallel

@@ -31,8 +31,8 @@ class DistributedRun final : public PointStepper {
   ContactMeasures evaluateForces(bool measure) override;
   ContactMeasures step(bool measure, bool observed) override;
   std::int64_t stepCount() const override;
-  void agree(int& signal, bool& state_wanted) override;
-  void mirror(System& whole, bool rows) override;
+  void agree(int& signal, Wanted& wanted) override;
+  void mirror(System& whole, Wanted wanted) override;
   const ProcessorGrid& grid() const { return grid_; }
   // Whether firstFailure was called (the ranks agreed on the set-up), and whether start() began dividing the
   // state (from then on a failure on one rank leaves the others waiting: the job must end).

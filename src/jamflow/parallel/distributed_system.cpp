@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <utility>
 #include <stdexcept>
 
 #include "jamflow/errors.hpp"
@@ -149,6 +150,22 @@ ContactMeasures DistributedSystem::sumOverRanks(const ContactMeasures& mine) {
   return total;
 }
 
+const std::vector<std::uint32_t>& DistributedSystem::placesOf(const std::vector<double>& recv, std::size_t width,
+                                                               std::size_t key_at) {
+  // The records arrive rank by rank, each rank's own particles in key order: the same sequence until the next
+  // list build, so the sort is done once per build.
+  const std::size_t n = recv.size() / width;
+  if (places_builds_ == local_.neighborList().builds() && places_.size() == n) return places_;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> by_key(n);
+  for (std::size_t r = 0; r < n; ++r)
+    by_key[r] = {doubleAsBits<std::uint64_t>(recv[r * width + key_at]), static_cast<std::uint32_t>(r)};
+  std::sort(by_key.begin(), by_key.end());
+  places_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) places_[by_key[k].second] = static_cast<std::uint32_t>(k);
+  places_builds_ = local_.neighborList().builds();
+  return places_;
+}
+
 Particles DistributedSystem::gather() {
   local_.settle();
   const Particles& local = local_.particles();
@@ -162,19 +179,49 @@ Particles DistributedSystem::gather() {
   whole.mass = local.mass;
   if (rank_ != 0) return whole;
   const std::size_t n = recv.size() / kParticleRecord;
-  std::vector<std::uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-    return recordKey(recv.data() + a * kParticleRecord) < recordKey(recv.data() + b * kParticleRecord);
-  });
+  const std::vector<std::uint32_t>& place = placesOf(recv, kParticleRecord, kParticleReals + 4);
   whole.resize(n);
-  for (std::size_t k = 0; k < n; ++k) readParticleRecord(recv.data() + order[k] * kParticleRecord, whole, k);
+  for (std::size_t r = 0; r < n; ++r) readParticleRecord(recv.data() + r * kParticleRecord, whole, place[r]);
   return whole;
 }
 
-void DistributedSystem::gatherInto(System& whole, bool rows_too) {
+void DistributedSystem::gatherCorrelatorView(System& whole) {
+  // Key, id, the fluctuation velocity's inputs (v, y) and the nonaffine displacement: what the correlators
+  // read (OnTheFlyAnalysis::sample), 9 doubles of a particle's 21.
+  constexpr std::size_t kWidth = 9;
+  local_.settle();
+  const Particles& local = local_.particles();
+  std::vector<double>& send = light_send_;
+  send.resize(ownCount() * kWidth);
+  std::size_t at = 0;
+  for (std::size_t k = 0; k < local.size(); ++k) {
+    if (!is_own_[k]) continue;
+    double* r = send.data() + (at++) * kWidth;
+    r[0] = bitsAsDouble(keys_[k]), r[1] = bitsAsDouble(local.id[k]);
+    r[2] = local.vx[k], r[3] = local.vy[k], r[4] = local.vz[k], r[5] = local.y[k];
+    r[6] = local.dx_na[k], r[7] = local.dy_na[k], r[8] = local.dz_na[k];
+  }
+  const std::vector<double> recv = gatherOnRoot(comm_, send);
+  if (rank_ != 0) return;
+  const std::vector<std::uint32_t>& place = placesOf(recv, kWidth, 0);
+  Particles& p = whole.particles();
+  if (p.size() != place.size()) throw std::logic_error("DistributedSystem: the mirror does not hold the whole system");
+  for (std::size_t r = 0; r < place.size(); ++r) {
+    const double* v = recv.data() + r * kWidth;
+    const std::uint32_t i = place[r];
+    p.id[i] = doubleAsBits<std::int64_t>(v[1]);
+    p.vx[i] = v[2], p.vy[i] = v[3], p.vz[i] = v[4], p.y[i] = v[5];
+    p.dx_na[i] = v[6], p.dy_na[i] = v[7], p.dz_na[i] = v[8];
+  }
+  whole.box() = local_.box();
+  whole.setStepCount(local_.stepCount());
+  whole.neighborList().setBuildCount(local_.neighborList().builds());
+}
+
+void DistributedSystem::gatherInto(System& whole, Gather what) {
+  if (what == Gather::correlators) return gatherCorrelatorView(whole);
   Particles gathered = gather();
-  if (!rows_too) {
+  if (what == Gather::state) {
     if (rank_ != 0) return;
     whole.particles() = std::move(gathered);
     whole.box() = local_.box();

@@ -46,10 +46,13 @@ class DistributedSystem final : public Domain {
   ContactMeasures evaluateForces(bool measure);
   // On rank 0, the whole state (settled) in the single-process storage order; an empty set elsewhere. Collective.
   Particles gather();
-  // On rank 0, `whole` becomes the single process's System at this step: particles, box, step count, and with
-  // `rows` the list rows with the near prefix and its schedule (what a checkpoint holds; otherwise only the
-  // list's build count, its storage-order version). Elsewhere `whole` is untouched. Collective.
-  void gatherInto(System& whole, bool rows = true);
+  // On rank 0, `whole` becomes the single process's System at this step (elsewhere it is untouched; collective):
+  //   checkpoint:  particles, box, step count, and the list rows with the near prefix and its schedule;
+  //   state:       the same without the rows (only the list's build count, its storage-order version);
+  //   correlators: of the particles only what the correlators read (ids, velocities, y, the nonaffine
+  //                displacements), into a `whole` that already holds the whole system; the rest stays behind.
+  enum class Gather { correlators, state, checkpoint };
+  void gatherInto(System& whole, Gather what = Gather::checkpoint);
 
   void maxOverRanks(double* values, int count) override;
   void rebuild(Particles& local, NeighborList& list, const LeesEdwardsBox& box) override;
@@ -57,6 +60,9 @@ class DistributedSystem final : public Domain {
 
  private:
   ContactMeasures sumOverRanks(const ContactMeasures& mine);
+  void gatherCorrelatorView(System& whole);
+  // Rank 0: the place in the whole system's storage of each gathered record (key at key_at of `width`).
+  const std::vector<std::uint32_t>& placesOf(const std::vector<double>& recv, std::size_t width, std::size_t key_at);
   MPI_Comm comm_;
   int rank_ = 0, size_ = 1;
   Decomposition decomposition_;
@@ -65,6 +71,9 @@ class DistributedSystem final : public Domain {
   std::vector<std::uint64_t> keys_;  // of the local particles, ascending
   std::vector<char> is_own_;
   bool whole_uniform_ = false;  // every particle of the whole system has one radius
+  std::vector<std::uint32_t> places_;  // placesOf's cache, valid for the list build places_builds_
+  std::uint64_t places_builds_ = ~std::uint64_t{0};
+  std::vector<double> light_send_;
 };
 
 }  // namespace jamflow::parallel
