@@ -3,7 +3,7 @@
 
   python3 test_mpi_run.py JAMFLOW_BIN WORK_DIR
 Against the same point run in one process (--threads 1):
-- R = 2 (the chosen grid), R = 3 with --grid 3x1x1 and R = 4: exit 0; every frame of trajectory.h5 (positions,
+- R = 2 (the chosen grid; 1 and 2 threads a rank), R = 3 with --grid 3x1x1 and R = 4: exit 0; every frame of trajectory.h5 (positions,
   velocities, images, ...) is the same bits, and so are the correlators' and the snapshot files (hr.csv,
   msd.csv, vacf.csv, sk.csv, the pictures); thermo.csv has the same rows, every value within 1e-12 of its
   column's largest magnitude or one unit of its last printed digit (the contact measures are summed over ranks
@@ -141,9 +141,9 @@ def main():
         rep.fail("single", r.stderr[-400:])
         return rep.finish()
 
-    for ranks, extra in ((2, []), (3, ["--grid", "3x1x1"]), (4, [])):
-        d = os.path.join(work, f"ranks{ranks}")
-        r = mpi(ranks, "run", "-o", d, *args, "--threads", "1", *extra)
+    for ranks, threads, extra in ((2, 1, []), (2, 2, []), (3, 1, ["--grid", "3x1x1"]), (4, 1, [])):
+        d = os.path.join(work, f"ranks{ranks}_threads{threads}")
+        r = mpi(ranks, "run", "-o", d, *args, "--threads", str(threads), *extra)
         if r.returncode != 0:
             rep.fail(f"ranks{ranks}", f"exit {r.returncode}: {r.stderr[-400:]}")
             continue
@@ -151,7 +151,7 @@ def main():
         problems, detail = compare_to_single(ref, d)
         if len(lines) != 1:
             problems.append(f"expected one 'done' line (rank 0 prints), got {len(lines)}")
-        rep.check(f"ranks{ranks}{'_' + extra[1] if extra else ''}", problems, detail)
+        rep.check(f"ranks{ranks}_threads{threads}{'_' + extra[1] if extra else ''}", problems, detail)
 
     long_ref = os.path.join(work, "single_long")
     long_args = set_args(LONG)
