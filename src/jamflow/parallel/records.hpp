@@ -11,6 +11,8 @@
 
 #include <cstdint>
 #include <cstring>
+#include <limits>
+#include <stdexcept>
 #include <vector>
 
 #include "jamflow/particles.hpp"
@@ -64,9 +66,18 @@ inline std::vector<double> gatherOnRoot(MPI_Comm comm, const std::vector<double>
   int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
+  // MPI counts are int: a gather of more than 2^31 − 1 doubles (the whole state above ~1e8 particles) stops
+  // with an error instead of wrapping around.
+  constexpr auto kMost = static_cast<std::size_t>(std::numeric_limits<int>::max());
+  if (send.size() > kMost) throw std::length_error("a gather to rank 0 exceeds 2^31 doubles (N too large)");
   const int send_doubles = static_cast<int>(send.size());
   std::vector<int> counts(static_cast<std::size_t>(size), 0), displs;
   MPI_Gather(&send_doubles, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+  if (rank == 0) {
+    std::size_t total = 0;
+    for (int c : counts) total += static_cast<std::size_t>(c);
+    if (total > kMost) throw std::length_error("a gather to rank 0 exceeds 2^31 doubles (N too large)");
+  }
   exclusiveScan(counts, displs, 1);
   std::vector<double> recv;
   if (rank == 0) recv.resize(static_cast<std::size_t>(displs.back()) + static_cast<std::size_t>(counts.back()));
