@@ -65,11 +65,8 @@ void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
   cell_start_.assign(ncells + 1, 0);
   const double inv_w = 1.0 / cell_width_;
   noteRadii(p);
+  requireFinitePositions(p);
   for (std::size_t i = 0; i < n; ++i) {
-    if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]))
-      throw NumericalError(fmt::format("non-finite position of particle {} at a neighbour-list build; likely cause: "
-                                       "run.dt too large for contact.k and shear.rate",
-                                       p.id[i]));
     const std::uint32_t c = cellOf(p.x[i], p.y[i], p.z[i], ncell_, inv_w);
     cell_of_[i] = c;
     ++cell_start_[c + 1];
@@ -78,6 +75,15 @@ void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
   cell_items_.assign(n + simd::kKernelLanes, 0);  // padded: the fill reads whole vectors of indices
   order_.assign(cell_start_.begin(), cell_start_.end() - 1);  // running insert positions
   for (std::size_t i = 0; i < n; ++i) cell_items_[order_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+}
+
+void NeighborList::requireFinitePositions(const Particles& p, const char* rows_for) {
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if ((rows_for == nullptr || rows_for[i] != 0) &&
+        (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i])))
+      throw NumericalError(fmt::format("non-finite position of particle {} at a neighbour-list build; likely cause: "
+                                       "run.dt too large for contact.k and shear.rate",
+                                       p.id[i]));
 }
 
 void NeighborList::noteRadii(const Particles& p) {

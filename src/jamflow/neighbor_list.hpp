@@ -57,6 +57,9 @@ class NeighborList {
   void useGeneralRadii() { uniform_contact_ = 0.0; }  // the path for any radii (a part of a bidisperse system)
   double skin() const { return skin_; }
 
+  // NumericalError naming the first particle i (rows_for[i] != 0, or any) whose position is not finite: a
+  // blown-up state has no cell.
+  static void requireFinitePositions(const Particles& p, const char* rows_for = nullptr);
   // Sort particles spatially and rebuild the list. Throws NumericalError if a particle has more than
   // kMaxNeighbors neighbours (a blown-up state).
   void build(Particles& p, const LeesEdwardsBox& box);

@@ -45,6 +45,17 @@ struct Particles {
   }
   std::array<const std::vector<std::int32_t>*, 3> intArrays() const { return {&ix, &iy, &iz}; }
 
+  // Slot k becomes a copy of particle i of `from` (every array).
+  void copyParticle(const Particles& from, std::size_t i, std::size_t k) {
+    const auto src = from.realArrays();
+    const auto dst = realArrays();
+    for (std::size_t a = 0; a < dst.size(); ++a) (*dst[a])[k] = (*src[a])[i];
+    const auto src_i = from.intArrays();
+    const auto dst_i = intArrays();
+    for (std::size_t a = 0; a < dst_i.size(); ++a) (*dst_i[a])[k] = (*src_i[a])[i];
+    id[k] = from.id[i];
+  }
+
   // Reorder storage so that new slot k holds old particle order[k]. `scratch_*` avoid allocation.
   void permute(const std::vector<std::uint32_t>& order, std::vector<double>& scratch_real,
                std::vector<std::int64_t>& scratch_id);

@@ -1,15 +1,10 @@
 // DistributedSystem: a System per rank, with its Domain over MPI (distributed_system.hpp).
 #include "jamflow/parallel/distributed_system.hpp"
 
-#include <fmt/format.h>
-
 #include <algorithm>
-#include <cmath>
-#include <numeric>
 #include <utility>
 #include <stdexcept>
 
-#include "jamflow/errors.hpp"
 #include "jamflow/parallel/migration.hpp"
 #include "jamflow/parallel/records.hpp"
 
@@ -83,11 +78,10 @@ DistributedSystem::DistributedSystem(MPI_Comm comm, const System& whole, const P
   keys_.resize(picked.size());
   is_own_.assign(picked.size(), 0);
   std::vector<std::vector<std::uint32_t>> ghosts(usize);
-  std::vector<double> record(kParticleRecord);
   for (std::size_t k = 0; k < picked.size(); ++k) {
     const std::uint32_t i = picked[k];
-    writeParticleRecord(record.data(), all, i, i);
-    keys_[k] = readParticleRecord(record.data(), local, k);
+    local.copyParticle(all, i, k);
+    keys_[k] = i;
     const int o = owner[i];
     if (o == rank_) is_own_[k] = 1;
     else ghosts[static_cast<std::size_t>(o)].push_back(static_cast<std::uint32_t>(k));
@@ -213,6 +207,10 @@ void DistributedSystem::gatherCorrelatorView(System& whole) {
     p.vx[i] = v[2], p.vy[i] = v[3], p.vz[i] = v[4], p.y[i] = v[5];
     p.dx_na[i] = v[6], p.dy_na[i] = v[7], p.dz_na[i] = v[8];
   }
+  mirrorClock(whole);
+}
+
+void DistributedSystem::mirrorClock(System& whole) const {
   whole.box() = local_.box();
   whole.setStepCount(local_.stepCount());
   whole.neighborList().setBuildCount(local_.neighborList().builds());
@@ -224,9 +222,7 @@ void DistributedSystem::gatherInto(System& whole, Gather what) {
   if (what == Gather::state) {
     if (rank_ != 0) return;
     whole.particles() = std::move(gathered);
-    whole.box() = local_.box();
-    whole.setStepCount(local_.stepCount());
-    whole.neighborList().setBuildCount(local_.neighborList().builds());
+    mirrorClock(whole);
     return;
   }
   // Each own row as [key, count, near count, partner keys ...], gathered on rank 0 and turned into places in
@@ -248,27 +244,23 @@ void DistributedSystem::gatherInto(System& whole, Gather what) {
   }
   const std::vector<double> recv = gatherOnRoot(comm_, send);
   if (rank_ != 0) return;
+  // The rows arrive in the particles' sequence (rank by rank, each in key order): record r goes to places_[r],
+  // the place gather() just used; a partner's key becomes its place by a search in the keys of those places.
   const std::size_t n = gathered.size();
-  std::vector<std::uint64_t> sorted_keys(n);  // ascending: the gathered order
-  std::vector<std::size_t> row_at(n);
-  for (std::size_t at = 0, i = 0; at < recv.size(); ++i) {
-    sorted_keys[i] = doubleAsBits<std::uint64_t>(recv[at]);
-    row_at[i] = at;
+  std::vector<std::size_t> row_of(n);
+  std::vector<std::uint64_t> key_of(n);  // ascending: the keys in storage order
+  std::uint32_t most = 0;
+  for (std::size_t at = 0, r = 0; at < recv.size(); ++r) {
+    row_of[places_[r]] = at;
+    key_of[places_[r]] = doubleAsBits<std::uint64_t>(recv[at]);
+    most = std::max(most, static_cast<std::uint32_t>(recv[at + 1]));
     at += 3 + static_cast<std::size_t>(recv[at + 1]);
   }
-  std::vector<std::uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return sorted_keys[a] < sorted_keys[b]; });
-  std::vector<std::size_t> row_of(n);
-  std::vector<std::uint64_t> key_of(n);
-  for (std::size_t g = 0; g < n; ++g) row_of[g] = row_at[order[g]], key_of[g] = sorted_keys[order[g]];
   auto place = [&](std::uint64_t key) {
     return static_cast<std::uint32_t>(std::lower_bound(key_of.begin(), key_of.end(), key) - key_of.begin());
   };
   NeighborList::State rows;
-  std::uint32_t most = 0;
-  for (std::size_t g = 0; g < n; ++g) most = std::max(most, static_cast<std::uint32_t>(recv[row_of[g] + 1]));
-  rows.stride = ((most + 3) / 4) * 4 + 4;
+  rows.stride = std::max<std::uint32_t>(most, 1);  // any stride that holds every row (a checkpoint sets its own)
   rows.build_strain = list.buildStrain();
   rows.builds = list.builds();
   rows.count.resize(n);
@@ -297,24 +289,18 @@ void DistributedSystem::maxOverRanks(double* values, int count) {
 
 void DistributedSystem::rebuild(Particles& local, NeighborList& list, const LeesEdwardsBox& box) {
   // A blown-up state has no cell: say so as the single process's build does, before anything is sent.
-  for (std::size_t k = 0; k < local.size(); ++k)
-    if (is_own_[k] && (!std::isfinite(local.x[k]) || !std::isfinite(local.y[k]) || !std::isfinite(local.z[k])))
-      throw NumericalError(fmt::format("non-finite position of particle {} at a neighbour-list build; likely cause: "
-                                       "run.dt too large for contact.k and shear.rate",
-                                       local.id[k]));
+  NeighborList::requireFinitePositions(local, is_own_.data());
   // This rank's own particles (in key order), then each to the owner of its new cell with its new key.
   const std::size_t n_own = ownCount();
   Particles own;
   own.mass = local.mass;
   own.resize(n_own);
   std::vector<std::uint64_t> own_keys(n_own);
-  std::vector<double> record(kParticleRecord);
   std::size_t at = 0;
   for (std::size_t k = 0; k < local.size(); ++k)
     if (is_own_[k]) {
-      writeParticleRecord(record.data(), local, k, keys_[k]);
-      own_keys[at] = readParticleRecord(record.data(), own, at);
-      ++at;
+      own.copyParticle(local, k, at);
+      own_keys[at++] = keys_[k];
     }
   migrate(comm_, decomposition_, box, own, own_keys);
   halo_.build(own, own_keys, box, list.listRadius(), local, keys_, is_own_);

@@ -61,6 +61,7 @@ class DistributedSystem final : public Domain {
  private:
   ContactMeasures sumOverRanks(const ContactMeasures& mine);
   void gatherCorrelatorView(System& whole);
+  void mirrorClock(System& whole) const;  // box, step count, the list's build count
   // Rank 0: the place in the whole system's storage of each gathered record (key at key_at of `width`).
   const std::vector<std::uint32_t>& placesOf(const std::vector<double>& recv, std::size_t width, std::size_t key_at);
   MPI_Comm comm_;

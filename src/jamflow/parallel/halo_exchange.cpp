@@ -68,19 +68,13 @@ void HaloExchange::build(const Particles& own, const std::vector<std::uint64_t>&
   is_own.assign(order.size(), 0);
   std::vector<std::uint32_t> own_local(n_own);
   ghost_slot_.assign(n_recv, 0);
-  const auto own_reals = own.realArrays();
-  const auto own_ints = own.intArrays();
-  const auto local_reals = local.realArrays();
-  const auto local_ints = local.intArrays();
   for (std::size_t k = 0; k < order.size(); ++k) {
     const std::uint32_t e = order[k];
     local_keys[k] = key[e];
     if (e < n_own) {
       own_local[e] = static_cast<std::uint32_t>(k);
       is_own[k] = 1;
-      for (std::size_t a = 0; a < kParticleReals; ++a) (*local_reals[a])[k] = (*own_reals[a])[e];
-      for (std::size_t a = 0; a < 3; ++a) (*local_ints[a])[k] = (*own_ints[a])[e];
-      local.id[k] = own.id[e];
+      local.copyParticle(own, e, k);
     } else {
       // A ghost is a whole copy (every array), so that stepping it locally gives its owner's bits until the
       // forces, which only the owner can sum, are refreshed (refresh()).
