@@ -94,15 +94,20 @@ def test_ctrl_c_stops_cleanly():
 
 def test_stepping_releases_the_gil():
     s = jamflow.Simulation(n=2000, rate=0.01, threads=1, settings={"run.warmup_strain": 0, "run.strain": 1})
+    # The stepping call must last long against the 2 ms tick on any machine: time 50 steps first, then run
+    # for about 0.4 s. Released, the GIL lets the main thread tick ~200 times; held, only before and after.
+    start = time.monotonic()
+    s.run(steps=50, progress_every=10**6)
+    steps = max(400, int(50 * 0.4 / max(time.monotonic() - start, 1e-6)))
     ticks = []
-    worker = threading.Thread(target=lambda: s.run(steps=400, progress_every=10**6))
+    worker = threading.Thread(target=lambda: s.run(steps=steps, progress_every=10**6))
     worker.start()
     while worker.is_alive():
         ticks.append(time.monotonic())
         time.sleep(0.002)
     worker.join()
-    assert s.step == 400
-    assert len(ticks) >= 5, "the main thread did not run while the engine stepped"
+    assert s.step == 50 + steps
+    assert len(ticks) >= 20, f"the main thread ticked {len(ticks)} times while the engine stepped {steps} steps"
 
 
 @pytest.mark.parametrize("kwargs, name", [
