@@ -1,10 +1,9 @@
 // `jamflow run`: one state point (options map onto jamflow::RunOptions).
 #include <fmt/format.h>
 
-#include <cstdio>
-#include <exception>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "commands.hpp"
 #include "jamflow/config.hpp"
@@ -27,27 +26,7 @@ int runPoint(RunOptions opts, const std::string& grid) {
     return runCommand(opts);
   }
 #ifdef JAMFLOW_HAVE_MPI
-  parallel::DistributedRun stepper(MPI_COMM_WORLD, grid);
-  opts.stepper = &stepper;
-  try {
-    return runCommand(opts);
-  } catch (const std::exception& e) {
-    // Before the ranks agreed on the set-up, this rank's failure joins that agreement (the others are at it
-    // or on their way, and stop too); main prints it on rank 0. Once the ranks step together, the others
-    // wait in a collective: one line, then the whole job ends with the code.
-    if (!stepper.agreed()) {
-      stepper.firstFailure(e.what()[0] != '\0' ? e.what() : "the set-up failed");
-      throw;
-    }
-    if (!stepper.started()) throw;
-    const bool numerical = dynamic_cast<const NumericalError*>(&e) != nullptr;
-    std::fprintf(stderr, numerical ? "jamflow: numerical failure: %s (the last good checkpoint is kept)\n"
-                                   : "jamflow: error: %s\n",
-                 e.what());
-    std::fflush(stderr);
-    MPI_Abort(MPI_COMM_WORLD, numerical ? 3 : 2);
-    return numerical ? 3 : 2;
-  }
+  return parallel::runOverRanks(MPI_COMM_WORLD, std::move(opts), grid);
 #else
   throw InputError(fmt::format("started as one of {} MPI ranks, but this jamflow was built without MPI (install "
                                "libopenmpi-dev and rebuild); start jamflow once, with --threads for the cores",

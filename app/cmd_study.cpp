@@ -1,12 +1,38 @@
 // `jamflow study`: a sweep of state points (options map onto jamflow::study::StudyOptions; see
 // src/jamflow/study/study.hpp and docs/study.md).
+#include <fmt/format.h>
+
 #include <memory>
 #include <string>
 
 #include "commands.hpp"
+#include "jamflow/errors.hpp"
 #include "jamflow/study/study.hpp"
+#include "launch.hpp"
+
+#ifdef JAMFLOW_HAVE_MPI
+#include "jamflow/parallel/study_ranks.hpp"
+#endif
 
 namespace jamflow::cli {
+
+namespace {
+
+// In this process, or, started by mpirun / srun with several ranks, over them (groups of --ranks-per-point).
+int runStudy(study::StudyOptions opts) {
+  if (launchedRanks() == 1) return study::studyCommand(opts);
+#ifdef JAMFLOW_HAVE_MPI
+  parallel::MpiStudyRanks ranks(MPI_COMM_WORLD, opts.ranks_per_point > 0 ? opts.ranks_per_point : 1);
+  opts.ranks = &ranks;
+  return study::studyCommand(opts);
+#else
+  throw InputError(fmt::format("started as one of {} MPI ranks, but this jamflow was built without MPI (install "
+                               "libopenmpi-dev and rebuild); start jamflow once, with --jobs and --threads for the cores",
+                               launchedRanks()));
+#endif
+}
+
+}  // namespace
 
 void registerStudy(CLI::App& app, Action& action) {
   auto opts = std::make_shared<study::StudyOptions>();
@@ -28,7 +54,9 @@ void registerStudy(CLI::App& app, Action& action) {
       "Outputs in DIR: one run directory per point (DIR/N<n>_seed<s>/rate<r>), summary.csv, exponents.json,\n"
       "figures/fig1..fig5 (.png, .pdf; needs python3 with matplotlib). See docs/study.md.\n"
       "Exit codes: 0 done, 2 bad input, 3 a chain stopped on a numerical failure, 128+signal interrupted\n"
-      "(resumable with --resume).");
+      "(resumable with --resume).\n"
+      "Over MPI: mpirun -np R jamflow study STUDY.toml -o DIR --ranks-per-point K runs R/K chains at once, each point\n"
+      "on K ranks (examples/slurm/study.sbatch).");
   cmd->add_option("study", opts->study_path, "Study TOML file")->required();
   cmd->add_option("-o,--output", opts->output_dir, "Study directory")->required();
   auto jobs = std::make_shared<std::string>("auto");
@@ -36,7 +64,12 @@ void registerStudy(CLI::App& app, Action& action) {
                   "Chains run at once: 'auto' (one core per chain while chains wait, spare cores to the running "
                   "points that gain from them) or a number J (each on threads/J threads)")
       ->capture_default_str();
-  cmd->add_option("--threads", opts->threads, "Total OpenMP threads (default: all cores)");
+  cmd->add_option("--threads", opts->threads,
+                  "Total OpenMP threads (default: all cores); under mpirun, threads per rank (default: the machine's "
+                  "cores shared among its ranks)");
+  cmd->add_option("--ranks-per-point", opts->ranks_per_point,
+                  "Under mpirun -np R: K ranks step each point, R/K chains run at once (R a multiple of K; default 1; "
+                  "docs/parallel.md)");
   cmd->add_flag("--resume", opts->resume, "Continue the study in DIR: keep finished points, resume partial ones");
   cmd->add_flag("--dry-run", opts->dry_run,
                 "Print every point with its steps, particle-steps and an estimated wall time; run nothing");
@@ -61,7 +94,7 @@ void registerStudy(CLI::App& app, Action& action) {
       if (used != jobs->size() || j < 1) throw CLI::ValidationError("--jobs", "must be 'auto' or a number >= 1, not '" + *jobs + "'");
       opts->jobs = j;
     }
-    action = [opts] { return study::studyCommand(*opts); };
+    action = [opts] { return runStudy(*opts); };
   });
 }
 

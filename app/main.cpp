@@ -61,9 +61,10 @@ int main(int argc, char** argv) {
   const int ranks = launchedRanks();
   // One line per failure: with several ranks, rank 0 says it (the others fail alike, or agreed to stop).
   const bool speaks = launchedRank() == 0;
-  const bool is_run = argc > 1 && std::string(argv[1]) == "run";
+  // `run` and `study` run over ranks; the other commands are refused below.
+  const bool over_ranks = argc > 1 && (std::string(argv[1]) == "run" || std::string(argv[1]) == "study");
 #ifdef JAMFLOW_HAVE_MPI
-  MpiScope mpi(ranks > 1 && is_run, argc, argv);
+  MpiScope mpi(ranks > 1 && over_ranks, argc, argv);
 #endif
   CLI::App app{"jamflow: rheology and dynamical heterogeneity of sheared frictionless beads (Lees-Edwards MD)"};
   app.require_subcommand(1);
@@ -72,7 +73,8 @@ int main(int argc, char** argv) {
     return std::string("jamflow ") + jamflow::cli::version() + " (commit " + jamflow::cli::gitCommit() + ")\n" +
            "library: " + jamflow::describeBuild() +
 #ifdef JAMFLOW_HAVE_MPI
-           "\nmpi: built with MPI (mpirun -np R jamflow run: one state point over R ranks)";
+           "\nmpi: built with MPI (mpirun -np R jamflow run: one state point over R ranks; jamflow study "
+           "--ranks-per-point K: R/K points at once)";
 #else
            "\nmpi: built without MPI";
 #endif
@@ -113,17 +115,17 @@ int main(int argc, char** argv) {
 #endif
     std::_Exit(code);
   };
-  // Several ranks run one state point (jamflow run); other commands would each do the whole work into the same
-  // directory.
-  if (ranks > 1 && !is_run) {
+  // Several ranks run one state point (jamflow run) or a study's points; the other commands would each do the
+  // whole work into the same directory.
+  if (ranks > 1 && !over_ranks) {
     if (speaks)
       std::fprintf(stderr,
-                   "jamflow: error: started as one of %d MPI ranks: only 'jamflow run' runs over ranks (a study "
-                   "over ranks, --ranks-per-point, is not available yet, docs/parallel.md); start this command "
-                   "once, with --threads for the cores\n",
+                   "jamflow: error: started as one of %d MPI ranks: only 'jamflow run' and 'jamflow study' run over "
+                   "ranks (docs/parallel.md); start this command once, with --threads for the cores\n",
                    ranks);
     return 2;
-  }  try {
+  }
+  try {
     if (action) return action();
   } catch (const jamflow::InputError& e) {
     if (speaks) std::fprintf(stderr, "jamflow: error: %s\n", e.what());

@@ -132,7 +132,8 @@ endif()
 # The MPI exchange of the domain decomposition (docs/parallel.md), for this machine's copy like the tests.
 if(JAMFLOW_HAVE_MPI)
   set(JAMFLOW_MPI_SOURCES jamflow/parallel/halo_exchange.cpp jamflow/parallel/migration.cpp
-      jamflow/parallel/distributed_system.cpp jamflow/parallel/distributed_run.cpp)
+      jamflow/parallel/distributed_system.cpp jamflow/parallel/distributed_run.cpp
+      jamflow/parallel/study_ranks.cpp)
   add_library(jamflow_mpi STATIC ${JAMFLOW_MPI_SOURCES})
   target_link_libraries(jamflow_mpi PUBLIC jamflow_core MPI::MPI_CXX PRIVATE jamflow_warnings)
   # The CLI's copy: compiled like the CLI (the portable build's baseline level) and linked to its library. The

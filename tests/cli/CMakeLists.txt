@@ -72,10 +72,14 @@ jamflow_cli_test(validation_limits 60 ${CLI_TESTS}/test_validation_limits.py ${C
 jamflow_cli_test(h5md 120 ${CLI_TESTS}/test_h5md.py ${JAMFLOW_BIN} ${CLI_WORK})
 jamflow_cli_test(determinism 300 ${CLI_TESTS}/test_determinism.py ${JAMFLOW_BIN} ${CLI_WORK})
 jamflow_cli_test(openmp_env 300 ${CLI_TESTS}/test_openmp_env.py ${JAMFLOW_BIN} ${CLI_WORK})
-# Started by mpirun / srun with several ranks: study and analyze (and run, built without MPI) exit 2 with one line
+# Started by mpirun / srun with several ranks: analyze and export (and run and study, built without MPI) exit 2
+# with one line
 jamflow_cli_test(mpi_launch 300 ${CLI_TESTS}/test_mpi_launch.py ${JAMFLOW_BIN} ${CLI_WORK})
 # mpirun -np R jamflow run: the single process's results at R = 2, 3, 4, kill -9 of a rank and resume at another R
 jamflow_cli_test(mpi_run 600 ${CLI_TESTS}/test_mpi_run.py ${JAMFLOW_BIN} ${CLI_WORK})
+# mpirun -np R jamflow study --ranks-per-point K: the single process's study at K = 1 and 2, SIGTERM and kill -9
+# then --resume at another R
+jamflow_cli_test(mpi_study 600 ${CLI_TESTS}/test_mpi_study.py ${JAMFLOW_BIN} ${CLI_WORK})
 jamflow_cli_test(progress 120 ${CLI_TESTS}/test_progress.py ${JAMFLOW_BIN} ${CLI_WORK})
 
 # jamflow export and run --from FILE (tests/cli/test_export.py; docs/interchange.md): GSD checked with gsd.hoomd,

@@ -2,12 +2,12 @@
 """jamflow started by an MPI launcher (app/main.cpp: launchedRanks).
 
   python3 test_mpi_launch.py JAMFLOW_BIN WORK_DIR
-Only `run` runs over several ranks (test_mpi_run.py); other commands would each do the whole work into one
-directory: with OMPI_COMM_WORLD_SIZE, PMI_SIZE or SLURM_STEP_NUM_TASKS above 1, `study` and `analyze` exit 2
-with one line naming the rank count and create nothing, and so does `run` where jamflow was built without MPI
-(jamflow --version says). One rank (a launcher with -np 1, or the variables at 1) runs normally. Where Open
-MPI's mpirun is installed, `mpirun --oversubscribe -np 2 jamflow study` is refused the same way (one line: rank 0
-says it), and `-np 1 jamflow run` runs normally.
+Only `run` and `study` run over several ranks (test_mpi_run.py, test_mpi_study.py); the other commands would
+each do the whole work into one directory: with OMPI_COMM_WORLD_SIZE, PMI_SIZE or SLURM_STEP_NUM_TASKS above 1,
+`analyze` and `export` exit 2 with one line naming the rank count and create nothing, and so do `run` and
+`study` where jamflow was built without MPI (jamflow --version says). One rank (a launcher with -np 1, or the
+variables at 1) runs normally. Where Open MPI's mpirun is installed, `mpirun --oversubscribe -np 2 jamflow
+analyze` is refused the same way (one line: rank 0 says it), and `-np 1 jamflow run` runs normally.
 """
 
 import os
@@ -19,6 +19,7 @@ import jfcli
 from jfcli import fast, set_args
 
 CFG = fast(output__snapshot_every=0, run__strain=0.02, run__warmup_strain=0.0)
+STUDY = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "default.toml")
 
 
 def main():
@@ -43,12 +44,12 @@ def main():
     with_mpi = "built with MPI" in out + err
     for var in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"):
         d = os.path.join(work, f"env_{var}")
-        # (A build with MPI starts MPI for `run`, which needs a real launcher: test_mpi_run.py.)
-        run_case = () if with_mpi else (("run", "-o", d, *set_args(CFG)),)
-        for command in (*run_case, ("study", os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "default.toml"), "-o", d + "_study", "--dry-run"),
-                        ("analyze", d)):
+        # (A build with MPI starts MPI for `run` and `study`, which needs a real launcher: test_mpi_run.py,
+        # test_mpi_study.py.)
+        over_ranks = () if with_mpi else (("run", "-o", d, *set_args(CFG)), ("study", STUDY, "-o", d + "_study", "--dry-run"))
+        for command in (*over_ranks, ("analyze", d), ("export", d, "--format", "gsd", "-o", d + "_study.gsd")):
             _, problems = refused(jf.cmd(*command), {**base, var: "4"}, 4)
-            for made in (d, d + "_study"):
+            for made in (d, d + "_study", d + "_study.gsd"):
                 if os.path.exists(made):
                     problems.append(f"{made} was created")
             rep.check(f"{var}.{command[0]}", problems, "exit 2, one line, nothing written")
@@ -64,16 +65,15 @@ def main():
         return rep.finish()
     launch = [mpirun, "--oversubscribe"] + (["--allow-run-as-root"] if os.geteuid() == 0 else [])
     d2 = os.path.join(work, "mpirun_np2")
-    study = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "examples", "default.toml")
-    r = subprocess.run(launch + ["-np", "2"] + [str(a) for a in jf.cmd("study", study, "-o", d2, "--dry-run")],
+    r = subprocess.run(launch + ["-np", "2"] + [str(a) for a in jf.cmd("analyze", d2)],
                        env=base, capture_output=True, text=True, timeout=120)
     lines = [l for l in r.stderr.splitlines() if l.startswith("jamflow:")]
     problems = [] if r.returncode != 0 else ["mpirun exited 0"]
     if len(lines) != 1 or "one of 2 MPI ranks" not in lines[0]:
         problems.append(f"stderr {r.stderr.strip()[-400:]!r}")
     if os.path.exists(d2):
-        problems.append("the study directory was created")
-    rep.check("mpirun_np2_study", problems, f"mpirun exit {r.returncode}, {len(lines)} refusal line(s)")
+        problems.append("the directory was created")
+    rep.check("mpirun_np2_analyze", problems, f"mpirun exit {r.returncode}, {len(lines)} refusal line(s)")
     d1 = os.path.join(work, "mpirun_np1")
     r = subprocess.run(launch + ["-np", "1"] + [str(a) for a in jf.cmd("run", "-o", d1, *set_args(CFG), "--quiet")],
                        env=base, capture_output=True, text=True, timeout=300)

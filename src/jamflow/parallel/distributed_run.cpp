@@ -2,6 +2,8 @@
 #include "jamflow/parallel/distributed_run.hpp"
 
 #include <cstdint>
+#include <cstdio>
+#include <exception>
 #include <limits>
 #include <stdexcept>
 #include <utility>
@@ -28,17 +30,24 @@ void DistributedRun::checkConfig(const Config& cfg) {
     parseProcessorGrid(grid_text_, size_, NeighborList::cellsPerSide(cfg.boxLength(), cfg.largeDiameter() + cfg.skin));
 }
 
+std::string firstFailureOf(MPI_Comm comm, const std::string& error) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  int first = error.empty() ? size : rank;
+  MPI_Allreduce(MPI_IN_PLACE, &first, 1, MPI_INT, MPI_MIN, comm);
+  if (first == size) return "";
+  std::string text = rank == first ? error : std::string();
+  unsigned long long length = text.size();
+  MPI_Bcast(&length, 1, MPI_UNSIGNED_LONG_LONG, first, comm);
+  text.resize(length);
+  MPI_Bcast(text.data(), static_cast<int>(length), MPI_CHAR, first, comm);
+  return text.empty() ? "the set-up failed on rank " + std::to_string(first) : text;
+}
+
 std::string DistributedRun::firstFailure(const std::string& error) {
   agreed_ = true;
-  int first = error.empty() ? size_ : rank_;
-  MPI_Allreduce(MPI_IN_PLACE, &first, 1, MPI_INT, MPI_MIN, comm_);
-  if (first == size_) return "";
-  std::string text = rank_ == first ? error : std::string();
-  unsigned long long length = text.size();
-  MPI_Bcast(&length, 1, MPI_UNSIGNED_LONG_LONG, first, comm_);
-  text.resize(length);
-  MPI_Bcast(text.data(), static_cast<int>(length), MPI_CHAR, first, comm_);
-  return text.empty() ? "the set-up failed on rank " + std::to_string(first) : text;
+  return firstFailureOf(comm_, error);
 }
 
 namespace {
@@ -91,6 +100,27 @@ void DistributedRun::mirror(System& whole, Wanted wanted) {
     parts_->gatherInto(whole, wanted == Wanted::correlators ? G::correlators
                               : wanted == Wanted::state     ? G::state
                                                             : G::checkpoint);
+}
+
+int runOverRanks(MPI_Comm comm, RunOptions opts, const std::string& grid) {
+  DistributedRun stepper(comm, grid);
+  opts.stepper = &stepper;
+  try {
+    return runCommand(opts);
+  } catch (const std::exception& e) {
+    if (!stepper.agreed()) {
+      stepper.firstFailure(e.what()[0] != '\0' ? e.what() : "the set-up failed");
+      throw;
+    }
+    if (!stepper.started()) throw;  // the agreement said so on every rank
+    const bool numerical = dynamic_cast<const NumericalError*>(&e) != nullptr;
+    std::fprintf(stderr, numerical ? "jamflow: numerical failure: %s (the last good checkpoint is kept)\n"
+                                   : "jamflow: error: %s\n",
+                 e.what());
+    std::fflush(stderr);
+    MPI_Abort(MPI_COMM_WORLD, numerical ? 3 : 2);
+    return numerical ? 3 : 2;
+  }
 }
 
 }  // namespace jamflow::parallel

@@ -48,4 +48,12 @@ class DistributedRun final : public PointStepper {
   bool agreed_ = false, starting_ = false;
 };
 
+// Collective over `comm`: "" when every rank passed "", else the error of the lowest rank that did not.
+std::string firstFailureOf(MPI_Comm comm, const std::string& error);
+
+// runCommand over the ranks of `comm`, stepped by a DistributedRun. A failure before the ranks agreed on the
+// set-up joins that agreement: every rank throws the first failing rank's error. Once they step together the
+// others would wait in a collective: one line on stderr, then MPI_Abort of the whole job with 2 (3: numerical).
+int runOverRanks(MPI_Comm comm, RunOptions opts, const std::string& grid);
+
 }  // namespace jamflow::parallel

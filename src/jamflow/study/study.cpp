@@ -357,18 +357,64 @@ int analyseAndDraw(const std::string& dir, const StudySpec& spec, const StudyOpt
   return 0;
 }
 
+namespace {
+
+// Chains (indices into spec.chains) longest first by particle-steps.
+std::vector<std::size_t> chainsLongestFirst(const StudySpec& spec, std::vector<double>& cost) {
+  std::vector<std::size_t> order(spec.chains.size());
+  cost.assign(spec.chains.size(), 0.0);
+  for (std::size_t c = 0; c < spec.chains.size(); ++c) {
+    order[c] = c;
+    for (int pi : spec.chains[c].points) cost[c] += spec.points[static_cast<std::size_t>(pi)].particleSteps();
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
+  return order;
+}
+
+// The chains of each group of ranks: in `order`, each to the group with the least cost so far (the lowest
+// group on a tie): the longest-processing-time rule, fixed before anything runs.
+std::vector<std::vector<std::size_t>> assignChains(const std::vector<std::size_t>& order, const std::vector<double>& cost,
+                                                   int groups) {
+  std::vector<std::vector<std::size_t>> mine(static_cast<std::size_t>(groups));
+  std::vector<double> load(static_cast<std::size_t>(groups), 0.0);
+  for (std::size_t c : order) {
+    const auto g = static_cast<std::size_t>(std::min_element(load.begin(), load.end()) - load.begin());
+    mine[g].push_back(c);
+    load[g] += cost[c];
+  }
+  return mine;
+}
+
+}  // namespace
+
 int studyCommand(const StudyOptions& opts) {
+  StudyRanks* const ranks = opts.ranks;
+  // The process that holds the study directory: the only one, or rank 0 of the world.
+  const bool head = ranks == nullptr || ranks->rank() == 0;
+  if (ranks == nullptr && opts.ranks_per_point > 1)
+    throw InputError(fmt::format("--ranks-per-point {} runs a study's points over MPI ranks: start it with mpirun -np R "
+                                 "(R a multiple of {}); docs/parallel.md",
+                                 opts.ranks_per_point, opts.ranks_per_point));
+  if (ranks != nullptr && opts.jobs > 1)
+    throw InputError(fmt::format("--jobs {}: over MPI ranks each group of ranks runs one chain at a time (--ranks-per-point "
+                                 "K: R/K groups); leave --jobs out",
+                                 opts.jobs));
   if (opts.study_path.empty()) throw InputError("missing study file: jamflow study STUDY.toml -o DIR");
   if (opts.output_dir.empty()) throw InputError("missing output directory: use -o DIR");
   if (opts.jobs < 0) throw InputError(fmt::format("--jobs {} must be >= 1 (or 0: auto)", opts.jobs));
   if (opts.threads < 0) throw InputError(fmt::format("--threads {} must be >= 1", opts.threads));
   if (opts.speed_ns < 0) throw InputError(fmt::format("--speed {} must be > 0", opts.speed_ns));
+  // Over ranks, only the head dry-runs or analyses (the others have nothing to do and end).
+  if (!head && (opts.dry_run || opts.analyze_only)) return 0;
   const StudySpec spec = loadStudyFile(opts.study_path);
   const std::string dir = opts.output_dir;
 
-  const int total = totalThreads(opts.threads);
-  const bool auto_jobs = opts.jobs == 0;
-  int jobs = std::min<int>(auto_jobs ? total : opts.jobs, static_cast<int>(spec.chains.size()));
+  // Over ranks: --threads is per rank (default: this machine's cores shared among the ranks on it), one chain at
+  // a time per group.
+  const int total = ranks != nullptr ? (opts.threads > 0 ? opts.threads : std::max(1, totalThreads(0) / ranks->ranksHere()))
+                                     : totalThreads(opts.threads);
+  const bool auto_jobs = opts.jobs == 0 && ranks == nullptr;
+  int jobs = ranks != nullptr ? 1 : std::min<int>(auto_jobs ? total : opts.jobs, static_cast<int>(spec.chains.size()));
   jobs = std::max(1, jobs);
   if (jobs > total) {
     std::fprintf(stderr, "jamflow study: --jobs %d exceeds the %d available threads; using %d jobs\n", opts.jobs, total,
@@ -384,23 +430,51 @@ int studyCommand(const StudyOptions& opts) {
   // auto: every worker starts on one thread and the pool hands out the rest (scheduler.hpp).
   const bool pooled = auto_jobs && total > 1;
   const int threads = pooled ? 1 : std::max(1, total / jobs);
-  const std::string jobs_label = pooled ? fmt::format("--jobs auto ({} workers on {} cores)", jobs, total)
-                                        : fmt::format("--jobs {} ({} thread{} each)", jobs, threads, threads == 1 ? "" : "s");
+  const int groups = ranks != nullptr ? ranks->groups() : 1;
+  const int per_group = ranks != nullptr ? ranks->ranksPerGroup() : 1;
+  const std::string jobs_label =
+      ranks != nullptr ? fmt::format("{} group{} of {} MPI rank{} x {} thread{}", groups, groups == 1 ? "" : "s",
+                                     per_group, per_group == 1 ? "" : "s", threads, threads == 1 ? "" : "s")
+      : pooled ? fmt::format("--jobs auto ({} workers on {} cores)", jobs, total)
+               : fmt::format("--jobs {} ({} thread{} each)", jobs, threads, threads == 1 ? "" : "s");
+  std::vector<double> cost;
+  const std::vector<std::size_t> order = chainsLongestFirst(spec, cost);
+  const std::string base_path = pathIn(dir, "base-config.toml");
 
-  const bool exists = fs::exists(dir);
-  if (exists && !fs::is_directory(dir)) throw InputError(fmt::format("output '{}' exists and is not a directory", dir));
-  // One writer per study directory (each point's run also locks its own): a dry run only reads.
-  DirectoryLock study_lock;
-  if (!opts.dry_run) study_lock = DirectoryLock(dir, "study");
-  if (!opts.resume && !opts.dry_run && !opts.analyze_only && !directoryEmptyButLock(dir))
-    throw InputError(fmt::format("output directory '{}' exists: use --resume to continue that study (finished points "
-                                 "are kept), or choose a new directory",
-                                 dir));
-
-  // States of all points (also checks that existing point directories belong to this study).
+  // The head's set-up; over ranks, every rank learns whether it failed before any of them goes on.
+  const bool exists = head && fs::exists(dir);
+  DirectoryLock study_lock;  // one writer per study directory (each point's run also locks its own)
   std::vector<PointState> states(spec.points.size());
-  if (exists)
-    for (std::size_t i = 0; i < spec.points.size(); ++i) states[i] = pointState(dir, spec.points[i]);
+  std::string setup_error;
+  try {
+    if (head) {
+      if (exists && !fs::is_directory(dir)) throw InputError(fmt::format("output '{}' exists and is not a directory", dir));
+      if (!opts.dry_run) study_lock = DirectoryLock(dir, "study");  // a dry run only reads
+      if (!opts.resume && !opts.dry_run && !opts.analyze_only && !directoryEmptyButLock(dir))
+        throw InputError(fmt::format("output directory '{}' exists: use --resume to continue that study (finished "
+                                     "points are kept), or choose a new directory",
+                                     dir));
+      // States of all points (also checks that existing point directories belong to this study).
+      if (exists)
+        for (std::size_t i = 0; i < spec.points.size(); ++i) states[i] = pointState(dir, spec.points[i]);
+      if (!opts.dry_run && !opts.analyze_only) {
+        std::error_code ec;
+        fs::create_directories(dir, ec);
+        if (ec) throw InputError(fmt::format("cannot create output directory '{}': {}", dir, ec.message()));
+        writeFileAtomically(pathIn(dir, "study.toml"), spec.text);
+        writeFileAtomically(base_path, spec.base_toml);
+        // Over ranks the chains' directories are made here, so that a group's first rank has nothing to make
+        // alone while its partners wait for it.
+        if (ranks != nullptr)
+          for (const StudyPoint& p : spec.points) fs::create_directories(fs::path(pathIn(dir, p.dir)).parent_path());
+      }
+    }
+  } catch (const std::exception& e) {
+    if (ranks == nullptr || opts.dry_run || opts.analyze_only) throw;  // then the head is alone
+    setup_error = e.what()[0] != '\0' ? e.what() : "the study's set-up failed";
+  }
+  if (ranks != nullptr && !opts.dry_run && !opts.analyze_only)
+    if (const std::string failure = ranks->firstFailure(setup_error); !failure.empty()) throw InputError(failure);
 
   // ---------------------------------------------------------------------------------------------- dry run
   if (opts.dry_run) {
@@ -433,7 +507,17 @@ int studyCommand(const StudyOptions& opts) {
     }
     std::vector<double> chain_cost;
     for (const ChainWork& c : chain_work) chain_cost.push_back(std::accumulate(c.seconds.begin(), c.seconds.end(), 0.0));
-    const double wall = pooled ? simulateMakespan(chain_work, total) : makespan(chain_cost, jobs);
+    double wall = pooled ? simulateMakespan(chain_work, total) : makespan(chain_cost, jobs);
+    if (ranks != nullptr) {
+      // The groups' fixed shares of the chains, each point K times as fast as on one rank (an upper bound on the
+      // speed: docs/scaling.md gives the measured efficiency).
+      wall = 0.0;
+      for (const auto& share : assignChains(order, cost, groups)) {
+        double t = 0.0;
+        for (std::size_t c : share) t += chain_cost[c] / per_group;
+        wall = std::max(wall, t);
+      }
+    }
     double cpu = 0.0;
     for (double c : chain_cost) cpu += c;
     std::printf("speed: %s\n", speed.source.c_str());
@@ -441,7 +525,10 @@ int studyCommand(const StudyOptions& opts) {
       std::printf("  N = %-8lld %8.1f ns per particle-step with %d thread%s\n", static_cast<long long>(n), ns, threads,
                   threads == 1 ? "" : "s");
     // With one thread per point the chain costs are single-thread work, whose share per core is the ideal.
-    const std::string ideal = pooled ? fmt::format(" (ideal on {} cores: {})", total, formatDuration(cpu / total)) : "";
+    const std::string ideal = pooled ? fmt::format(" (ideal on {} cores: {})", total, formatDuration(cpu / total))
+                              : ranks != nullptr && per_group > 1
+                                  ? fmt::format(" (each point assumed {} times as fast on its {} ranks)", per_group, per_group)
+                                  : "";
     std::printf("total: %.4g particle-steps (%.4g remaining); estimated wall time %s with %s; sum over chains %s%s\n",
                 all_ps, left_ps, formatDuration(wall).c_str(), jobs_label.c_str(), formatDuration(cpu).c_str(),
                 ideal.c_str());
@@ -454,25 +541,22 @@ int studyCommand(const StudyOptions& opts) {
   }
 
   // ---------------------------------------------------------------------------------------------- execute
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw InputError(fmt::format("cannot create output directory '{}': {}", dir, ec.message()));
-  writeFileAtomically(pathIn(dir, "study.toml"), spec.text);
-  const std::string base_path = pathIn(dir, "base-config.toml");
-  writeFileAtomically(base_path, spec.base_toml);
-
-  // Chains, longest first (particle-steps as the cost).
-  std::vector<std::size_t> order(spec.chains.size());
-  std::vector<double> cost(spec.chains.size(), 0.0);
-  for (std::size_t c = 0; c < spec.chains.size(); ++c) {
-    order[c] = c;
-    for (int pi : spec.chains[c].points) cost[c] += spec.points[static_cast<std::size_t>(pi)].particleSteps();
-  }
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
+  // The chains this process runs: all of them, taken in order by whichever worker is free; over ranks, the
+  // group's fixed share.
+  const std::vector<std::size_t> queue = ranks != nullptr ? assignChains(order, cost, groups)[static_cast<std::size_t>(ranks->group())]
+                                                          : order;
+  const bool leads = ranks == nullptr || ranks->leadsGroup();
+  // "[k/n]": the points finished of all of them; over several groups, of this group's share.
+  std::size_t share_points = 0;
+  for (std::size_t c : queue) share_points += spec.chains[c].points.size();
+  auto counted = [&, share_points](int k) {
+    return groups > 1 ? fmt::format("[{}/{} of group {}]", k, share_points, ranks->group())
+                      : fmt::format("[{}/{}]", k, spec.points.size());
+  };
 
   std::mutex log_mutex;
   auto log = [&](const std::string& s) {
-    if (opts.quiet) return;
+    if (opts.quiet || !leads) return;
     std::lock_guard<std::mutex> lock(log_mutex);
     std::fprintf(stderr, "%s\n", s.c_str());
   };
@@ -490,6 +574,7 @@ int studyCommand(const StudyOptions& opts) {
   std::vector<FailedPoint> failed_points;
   std::mutex failed_mutex;
   auto fail = [&](const StudyPoint& p, const StudyChain& c, const std::string& reason, int code) {
+    if (!leads) return;
     log(fmt::format("jamflow study: {}: {}: {}; the rest of the N = {}, seed {} chain is skipped{}", p.dir,
                     code == 3 ? "numerical failure" : "failed", reason, c.n, c.seed,
                     code == 3 ? " (the last good checkpoint is kept)" : ""));
@@ -515,7 +600,8 @@ int studyCommand(const StudyOptions& opts) {
   } restore_signals;
   g_study_signal.store(0);
   installStudyHandler();
-  log(fmt::format("jamflow study: {} points in {} chains -> {}  ({})", npoints, spec.chains.size(), dir, jobs_label));
+  if (head)
+    log(fmt::format("jamflow study: {} points in {} chains -> {}  ({})", npoints, spec.chains.size(), dir, jobs_label));
   CorePool pool(total, jobs);
   const auto t_start = std::chrono::steady_clock::now();
 
@@ -536,26 +622,48 @@ int studyCommand(const StudyOptions& opts) {
   auto worker = [&](int w) {
     while (!stop.load()) {
       const std::size_t ci = next_chain.fetch_add(1);
-      if (ci >= order.size()) {
+      if (ci >= queue.size()) {
         if (pooled) pool.retire(w);
         return;
       }
-      const StudyChain& chain = spec.chains[order[ci]];
+      const StudyChain& chain = spec.chains[queue[ci]];
       for (int pi : chain.points) {
         if (stop.load()) return;
         const StudyPoint& p = spec.points[static_cast<std::size_t>(pi)];
+        // The point's state and whether a signal came, as the group's first rank sees them: its partners do
+        // what it does (over ranks, the next point starts on all of them or on none).
         PointState st;
-        try {
-          st = pointState(dir, p);
-        } catch (const std::exception& e) {
+        std::string state_error;
+        if (leads) {
+          try {
+            st = pointState(dir, p);
+          } catch (const std::exception& e) {
+            state_error = e.what();
+          }
+        }
+        installStudyHandler();
+        int sig = g_study_signal.load();
+        if (ranks != nullptr) {
+          std::vector<std::int64_t> seen = {static_cast<std::int64_t>(st.status), st.steps_done, state_error.empty() ? 0 : 1, sig};
+          ranks->shareInGroup(seen);
+          st.status = static_cast<Status>(seen[0]);
+          st.steps_done = seen[1];
+          if (seen[2] != 0) {
+            fail(p, chain, state_error, 2);
+            break;
+          }
+          sig = static_cast<int>(seen[3]);
+        } else if (!state_error.empty()) {
           std::lock_guard<std::mutex> lock(error_mutex);
-          if (!first_error) first_error = std::make_exception_ptr(InputError(e.what()));
+          if (!first_error) first_error = std::make_exception_ptr(InputError(state_error));
           stop.store(true);
           return;
         }
         if (st.status == Status::Done) {
-          const int k = completed.fetch_add(1) + 1;
-          log(fmt::format("[{}/{}] {}: finished earlier, kept", k, npoints, p.dir));
+          if (leads) {
+            const int k = completed.fetch_add(1) + 1;
+            log(fmt::format("{} {}: finished earlier, kept", counted(k), p.dir));
+          }
           continue;
         }
         RunOptions ro;
@@ -563,7 +671,7 @@ int studyCommand(const StudyOptions& opts) {
         ro.output_dir = pathIn(dir, p.dir);
         ro.overrides = p.overrides;
         ro.threads = threads;
-        ro.quiet = opts.quiet || jobs > 1;
+        ro.quiet = opts.quiet || jobs > 1 || groups > 1;
         if (pooled) {
           pool.startPoint(w, p.n);
           ro.thread_budget = pool.budget(w);
@@ -580,13 +688,12 @@ int studyCommand(const StudyOptions& opts) {
                            : st.status == Status::Stale  ? "restarting (no checkpoint)"
                            : p.from_dir.empty()          ? "starting from a random packing"
                                                          : "starting from the previous rate";
-        log(fmt::format("[start] {}: {} steps, {}", p.dir, p.steps(), what));
-        installStudyHandler();
-        if (const int sig = g_study_signal.load(); sig != 0) {
+        if (sig != 0) {
           interrupt_rc.store(128 + sig);
           stop.store(true);
           return;
         }
+        log(fmt::format("[start] {}: {} steps, {}", p.dir, p.steps(), what));
         const auto t0 = std::chrono::steady_clock::now();
         int rc = 0;
         struct EndPoint {  // the point's extra cores go back to the pool however it ends
@@ -597,8 +704,12 @@ int studyCommand(const StudyOptions& opts) {
           }
         } end_point{pooled ? &pool : nullptr, w};
         try {
-          std::filesystem::create_directories(fs::path(ro.output_dir).parent_path());
-          rc = runCommand(ro);
+          if (ranks == nullptr) {
+            std::filesystem::create_directories(fs::path(ro.output_dir).parent_path());
+            rc = runCommand(ro);
+          } else {
+            rc = ranks->runPoint(ro);
+          }
         } catch (const NumericalError& e) {
           fail(p, chain, e.what(), 3);
           break;
@@ -611,6 +722,7 @@ int studyCommand(const StudyOptions& opts) {
           stop.store(true);
           return;
         }
+        if (!leads) continue;
         const int k = completed.fetch_add(1) + 1;
         // A finished point keeps its final checkpoint.bin (the next rate starts from it, --resume can extend
         // it); the backup of the one before is no longer needed (with the dynamics state it is large).
@@ -618,8 +730,8 @@ int studyCommand(const StudyOptions& opts) {
         fs::remove(pathIn(ro.output_dir, "checkpoint.prev.bin"), rm_ec);
         PointResult r;
         readPointSummary(ro.output_dir, r);
-        log(fmt::format("[{}/{}] {}: done in {:.1f} s: S = {:.5g} +- {:.2g}, P = {:.5g}, T = {:.4g}, z = {:.4g}",
-                        k, npoints, p.dir,
+        log(fmt::format("{} {}: done in {:.1f} s: S = {:.5g} +- {:.2g}, P = {:.5g}, T = {:.4g}, z = {:.4g}",
+                        counted(k), p.dir,
                         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), r.S, r.S_err, r.P,
                         r.T, r.z));
       }
@@ -644,29 +756,65 @@ int studyCommand(const StudyOptions& opts) {
   if (first_error) std::rethrow_exception(first_error);
   int rc = interrupt_rc.load();
   if (rc == 0 && g_study_signal.load() != 0) rc = 128 + g_study_signal.load();
+  int done_points = completed.load();
+  if (ranks != nullptr) {
+    // Every group's count, code and failed points, to the head (the groups that finish first wait asleep).
+    std::vector<std::int64_t> counts = {done_points};
+    ranks->combine(counts, false);
+    std::vector<std::int64_t> codes = {rc};
+    ranks->combine(codes, true);
+    done_points = static_cast<int>(counts[0]);
+    rc = static_cast<int>(codes[0]);
+    std::string mine;
+    for (const auto& f : failed_points) mine += fmt::format("{}\t{}\t{}\n", f.code, f.dir, f.reason);
+    const std::string all = ranks->gatherText(mine);
+    failed_points.clear();
+    for (std::size_t at = 0; at < all.size();) {
+      const std::size_t end = all.find('\n', at), tab1 = all.find('\t', at), tab2 = all.find('\t', tab1 + 1);
+      failed_points.push_back({all.substr(tab1 + 1, tab2 - tab1 - 1), all.substr(tab2 + 1, end - tab2 - 1),
+                               std::atoi(all.substr(at, tab1 - at).c_str())});
+      at = end + 1;
+    }
+  }
   if (rc != 0) {
-    std::fprintf(stderr,
-                 "jamflow study: interrupted (%d of %zu points finished); continue with: jamflow study %s -o %s "
-                 "--resume\n",
-                 completed.load(), npoints, opts.study_path.c_str(), dir.c_str());
+    if (head)
+      std::fprintf(stderr,
+                   "jamflow study: interrupted (%d of %zu points finished); continue with: jamflow study %s -o %s "
+                   "--resume\n",
+                   done_points, npoints, opts.study_path.c_str(), dir.c_str());
     return rc;
   }
 
-  const int arc = analyseAndDraw(dir, spec, opts, t_start);
-  if (arc != 0) return arc;
-  if (!failed_points.empty()) {
-    int code = 3;
-    for (const auto& f : failed_points) {
-      std::fprintf(stderr, "jamflow study: point %s failed (exit %d): %s\n", f.dir.c_str(), f.code, f.reason.c_str());
-      if (f.code == 2) code = 2;
+  // The head analyses; over ranks the others wait for its code, so that every rank ends alike.
+  int code = 0;
+  std::string analysis_error;
+  if (head) {
+    try {
+      code = analyseAndDraw(dir, spec, opts, t_start);
+      if (code == 0 && !failed_points.empty()) {
+        code = 3;
+        for (const auto& f : failed_points) {
+          std::fprintf(stderr, "jamflow study: point %s failed (exit %d): %s\n", f.dir.c_str(), f.code, f.reason.c_str());
+          if (f.code == 2) code = 2;
+        }
+        std::fprintf(stderr,
+                     "jamflow study: %zu point%s failed (above; the rest of each one's chain was skipped, the other "
+                     "chains finished); fix the cause and continue with --resume\n",
+                     failed_points.size(), failed_points.size() == 1 ? "" : "s");
+      }
+    } catch (const std::exception& e) {
+      if (ranks == nullptr) throw;
+      analysis_error = e.what();
     }
-    std::fprintf(stderr,
-                 "jamflow study: %zu point%s failed (above; the rest of each one's chain was skipped, the other chains "
-                 "finished); fix the cause and continue with --resume\n",
-                 failed_points.size(), failed_points.size() == 1 ? "" : "s");
-    return code;
   }
-  return 0;
+  if (ranks != nullptr) {
+    std::vector<std::int64_t> ending = {code, analysis_error.empty() ? 0 : 1};
+    ranks->combine(ending, true);
+    if (!analysis_error.empty()) throw InputError(analysis_error);
+    if (ending[1] != 0) return 2;
+    code = static_cast<int>(ending[0]);
+  }
+  return code;
 }
 
 }  // namespace jamflow::study

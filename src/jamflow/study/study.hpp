@@ -15,11 +15,48 @@
 // (or extended when the study now asks for a longer strain); a partial point resumes from its checkpoint; a
 // point directory without any checkpoint restarts. SIGINT/SIGTERM: the running points write checkpoints and
 // the study stops with exit code 128+signal; rerun with --resume to continue.
+//
+// Over MPI ranks (mpirun -np R jamflow study … --ranks-per-point K; docs/parallel.md): the ranks form R/K groups
+// of K. The chains, longest first, go to the group with the least work so far (a fixed assignment: no rank
+// has to answer requests while it steps); each group runs its chains one point at a time over its K ranks
+// (K = 1: an ordinary run in each rank). Rank 0 of the world holds the study directory, and it alone writes
+// the study's files and analyses at the end; the first rank of each group writes its points.
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <vector>
+
+namespace jamflow {
+struct RunOptions;
+}
 
 namespace jamflow::study {
+
+// The ranks a study runs over (parallel/study_ranks.hpp implements it with MPI). Each call is collective over
+// the ranks it names, in the same order on each.
+class StudyRanks {
+ public:
+  virtual ~StudyRanks() = default;
+  virtual int rank() const = 0;  // in the world; rank 0 holds the study directory
+  virtual int size() const = 0;
+  virtual int groups() const = 0;
+  virtual int group() const = 0;
+  virtual int ranksPerGroup() const = 0;
+  virtual bool leadsGroup() const = 0;  // the group's first rank: writes its points
+  virtual int ranksHere() const = 0;    // ranks on this machine (they share its cores)
+  // All ranks: "" when every rank passed "", else the error of the lowest rank that did not.
+  virtual std::string firstFailure(const std::string& error) = 0;
+  // The group's ranks: every rank gets the group leader's values.
+  virtual void shareInGroup(std::vector<std::int64_t>& values) = 0;
+  // All ranks, each idle one sleeping until the last arrives: element-wise sums, or maxima.
+  virtual void combine(std::vector<std::int64_t>& values, bool maxima) = 0;
+  // All ranks: world rank 0 gets every rank's text, in rank order; the others "".
+  virtual std::string gatherText(const std::string& mine) = 0;
+  // The group's ranks: one point over them (a distributed run when K > 1). A failure after the ranks began
+  // stepping together ends the whole job (its checkpoints are kept: --resume).
+  virtual int runPoint(const RunOptions& ro) = 0;
+};
 
 struct StudyOptions {
   std::string study_path;
@@ -33,6 +70,8 @@ struct StudyOptions {
   bool quiet = false;
   double speed_ns = 0.0;    // dry run: assumed ns per particle-step (0: measure)
   std::string figures_script;  // "" : located next to the executable (../scripts/figures.py) or $JAMFLOW_FIGURES
+  int ranks_per_point = 0;     // --ranks-per-point (0: not given; 1 under mpirun)
+  StudyRanks* ranks = nullptr;  // set when started as several MPI ranks
 };
 
 int studyCommand(const StudyOptions& opts);
