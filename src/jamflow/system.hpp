@@ -109,8 +109,11 @@ class System {
   const LeesEdwardsBox& box() const { return box_; }
   NeighborList& neighborList() { return list_; }
   const NeighborList& neighborList() const { return list_; }
-  // Changes whenever the storage order may have changed (a spatial sort happens only at list builds).
-  std::uint64_t storageOrderVersion() const { return list_.builds(); }
+  // Changes whenever the storage order may have changed: a spatial sort (only at list builds), or a caller that
+  // put the particles back in another order without a build (noteReordered: the rank-0 mirror of a run over
+  // MPI ranks, whose build count follows the ranks').
+  std::uint64_t storageOrderVersion() const { return list_.builds() + (reorders_ << 40); }
+  void noteReordered() { ++reorders_; }
   const ContactLaw& law() const { return law_; }
   double dt() const { return dt_; }
   std::int64_t stepCount() const { return step_; }
@@ -158,6 +161,7 @@ class System {
   bool kick_pending_ = false;        // velocities are v½ of the last step; its closing half kick is still due
   bool positions_in_packed_ = false;  // x, y, z are behind: the packed records hold the positions
   bool packed_stale_ = false;         // the state may have changed outside: re-pack before the next drift
+  std::uint64_t reorders_ = 0;        // noteReordered() calls
   void packState(double half_dt);  // refresh packed_ from the state: positions and ṽ = v + half_dt F / M
   std::vector<KernelParticle> packed_;  // the force kernel's view of the state (positions, radius, ṽ)
   WorkSplit split_;                     // the threads' shares of the drift and the kernel, re-balanced per step

@@ -3,7 +3,8 @@
 
   python3 test_mpi_run.py JAMFLOW_BIN WORK_DIR
 Against the same point run in one process (--threads 1):
-- R = 2 (the chosen grid; 1 and 2 threads a rank), R = 3 with --grid 3x1x1 and R = 4: exit 0; every frame of trajectory.h5 (positions,
+- R = 2 (the chosen grid; 1 and 2 threads a rank), R = 3 with --grid 3x1x1 and R = 4, and R = 2 at N = 2600 (more
+  particles than the correlators' tracers): exit 0; every frame of trajectory.h5 (positions,
   velocities, images, ...) is the same bits, and so are the correlators' and the snapshot files (hr.csv,
   msd.csv, vacf.csv, sk.csv, the pictures); thermo.csv has the same rows, every value within 1e-12 of its
   column's largest magnitude or one unit of its last printed digit (the contact measures are summed over ranks
@@ -29,6 +30,10 @@ import jfcli
 from jfcli import fast, set_args
 
 CFG = fast(system__n=1500, run__strain=0.8, output__snapshot_every=0.2, output__checkpoint_every=0.05)
+# More particles than the correlators' 2048 tracers: rank 0's mirror then gets only the tracers between the
+# state's gathers (DistributedSystem::watchTracers), and the others stay behind.
+MANY = fast(system__n=2600, run__strain=0.4, output__snapshot_every=0.2, output__checkpoint_every=0.2,
+            output__thermo_every=0.05)  # thermo rows (whole gathers) every 25 steps, correlator samples every 5
 # Long enough (3000 rows) that a kill or a signal lands in the middle on a fast machine.
 LONG = fast(system__n=1500, run__strain=30, output__snapshot_every=1, output__checkpoint_every=0.05)
 RTOL = 1e-12
@@ -152,6 +157,16 @@ def main():
         if len(lines) != 1:
             problems.append(f"expected one 'done' line (rank 0 prints), got {len(lines)}")
         rep.check(f"ranks{ranks}_threads{threads}{'_' + extra[1] if extra else ''}", problems, detail)
+
+    many_ref, many = os.path.join(work, "single_many"), os.path.join(work, "ranks2_many")
+    r = subprocess.run(jf.cmd("run", "-o", many_ref, *set_args(MANY), "--threads", "1", "--quiet"), env=env,
+                       capture_output=True, text=True, timeout=300)
+    r2 = mpi(2, "run", "-o", many, *set_args(MANY), "--threads", "1", "--quiet")
+    if r.returncode != 0 or r2.returncode != 0:
+        rep.fail("ranks2_more_than_the_tracers", f"exit {r.returncode} / {r2.returncode}: {(r.stderr + r2.stderr)[-400:]}")
+    else:
+        problems, detail = compare_to_single(many_ref, many)
+        rep.check("ranks2_more_than_the_tracers", problems, f"N = 2600: {detail}")
 
     long_ref = os.path.join(work, "single_long")
     long_args = set_args(LONG)

@@ -5,6 +5,9 @@
 //   - the gathered state equals the single process's bit for bit (every array of every particle, in the same
 //     storage order) at 8 points, and every own row holds the whole system's partners in the same order (near
 //     prefix included);
+//   - the correlators' view (Gather::correlators) brings every watched tracer's velocity, y and nonaffine
+//     displacement to rank 0 with the single process's bits, into a mirror whose order and other particles
+//     stay as they were;
 //   - the contact measures agree within 1e-12 relatively (sums over ranks are added in another order),
 //     exactly at R = 1;
 //   - half-way, the checkpoint of the distributed state (gathered on rank 0) is the single process's checkpoint
@@ -108,6 +111,14 @@ int main(int argc, char** argv) {
     MPI_Comm_rank(comm, &rank);
     MPI_Comm_size(comm, &size);
     long phase_failures = 0;
+    // The correlators' view: only the tracers' values come to rank 0, each into the slot of its id in a mirror
+    // whose storage order stays as it was. Every third id (at N = 2000 OnTheFlyAnalysis::tracerIds would take
+    // them all), so that the others are left behind.
+    std::vector<std::int64_t> tracers;
+    for (std::size_t id = 0; id < whole.particles().size(); id += 3) tracers.push_back(static_cast<std::int64_t>(id));
+    parts.watchTracers(tracers);
+    System mirror = whole;
+    const std::vector<std::int64_t> mirror_ids = mirror.particles().id;
     for (std::int64_t s = first; s < last; ++s) {
       const bool measure = s % 5 == 0, observed = measure || s % 7 == 0;
       const ContactMeasures a = whole.step(measure, observed);
@@ -126,7 +137,26 @@ int main(int argc, char** argv) {
           ++phase_failures;
         }
         ++comparisons;
+        parts.gatherInto(mirror, parallel::DistributedSystem::Gather::correlators);
         if (rank == 0) {
+          const Particles& w = whole.particles();
+          const Particles& m = mirror.particles();
+          std::vector<std::size_t> in_whole(w.size()), in_mirror(m.size());
+          for (std::size_t i = 0; i < w.size(); ++i) in_whole[static_cast<std::size_t>(w.id[i])] = i;
+          for (std::size_t i = 0; i < m.size(); ++i) in_mirror[static_cast<std::size_t>(m.id[i])] = i;
+          std::size_t differ_tracers = m.id == mirror_ids && mirror.stepCount() == whole.stepCount() ? 0 : 1;
+          for (const std::int64_t id : tracers) {
+            const std::size_t iw = in_whole[static_cast<std::size_t>(id)], im = in_mirror[static_cast<std::size_t>(id)];
+            differ_tracers += !(sameBits(w.vx[iw], m.vx[im]) && sameBits(w.vy[iw], m.vy[im]) &&
+                                sameBits(w.vz[iw], m.vz[im]) && sameBits(w.y[iw], m.y[im]) &&
+                                sameBits(w.dx_na[iw], m.dx_na[im]) && sameBits(w.dy_na[iw], m.dy_na[im]) &&
+                                sameBits(w.dz_na[iw], m.dz_na[im]));
+          }
+          if (differ_tracers != 0) {
+            std::printf("  %s step %lld: the correlators' view differs (%zu tracers, or the mirror's order or step)\n",
+                        label.c_str(), static_cast<long long>(s + 1), differ_tracers);
+            ++phase_failures;
+          }
           const std::size_t differ = differingParticles(whole.particles(), gathered);
           if (differ != 0) {
             std::printf("  %s step %lld: %zu particles differ\n", label.c_str(), static_cast<long long>(s + 1), differ);

@@ -236,12 +236,9 @@ OnTheFlyAnalysis::OnTheFlyAnalysis(const Config& cfg, const System& sys) : impl_
       cfg.rate > 0 ? static_cast<std::int64_t>(std::ceil(10.0 / (cfg.rate * a.dt))) : 1000000;
   const std::int64_t cover = std::max<std::int64_t>({ten_over_rate, a.planned_steps, 16});
   a.block_len = std::max<std::int64_t>(1, (a.planned_steps + kBlocks - 1) / kBlocks);
-  a.tracer_id.resize(a.K);
+  a.tracer_id = tracerIds(a.n);
   a.tracer_of_id.assign(a.n, -1);
-  for (std::size_t k = 0; k < a.K; ++k) {
-    a.tracer_id[k] = static_cast<std::int64_t>(k * a.n / a.K);
-    a.tracer_of_id[static_cast<std::size_t>(a.tracer_id[k])] = static_cast<std::int32_t>(k);
-  }
+  for (std::size_t k = 0; k < a.K; ++k) a.tracer_of_id[static_cast<std::size_t>(a.tracer_id[k])] = static_cast<std::int32_t>(k);
   a.vcorr = MultiTau<float>(3, a.K, kPv, levelsFor(cover, kPv), CorrKernel::Product, Coarsen::Average);
   a.rcorr = MultiTau<double>(3, a.K, kPr, levelsFor(cover, kPr), CorrKernel::SquaredDifference, Coarsen::Decimate);
   a.vbuf.assign(3 * a.K, 0.0f);
@@ -251,6 +248,13 @@ OnTheFlyAnalysis::OnTheFlyAnalysis(const Config& cfg, const System& sys) : impl_
 }
 
 OnTheFlyAnalysis::~OnTheFlyAnalysis() { delete impl_; }
+
+std::vector<std::int64_t> OnTheFlyAnalysis::tracerIds(std::size_t n) {
+  const std::size_t count = std::min(n, kMaxTracers);
+  std::vector<std::int64_t> ids(count);
+  for (std::size_t k = 0; k < count; ++k) ids[k] = static_cast<std::int64_t>(k * n / count);
+  return ids;
+}
 
 bool OnTheFlyAnalysis::samplesAt(std::int64_t step, bool measuring) const {
   const Impl& a = *impl_;

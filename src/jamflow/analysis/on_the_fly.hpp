@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -28,6 +29,10 @@ class OnTheFlyAnalysis {
   ~OnTheFlyAnalysis();
   OnTheFlyAnalysis(const OnTheFlyAnalysis&) = delete;
   OnTheFlyAnalysis& operator=(const OnTheFlyAnalysis&) = delete;
+
+  // The ids of the tracers whose velocities and displacements the correlators read, ascending, for N
+  // particles: the only particles sample() reads.
+  static std::vector<std::int64_t> tracerIds(std::size_t n);
 
   void sample(const System& sys, bool measuring);
   // Whether sample() at step `step` takes a sample (it reads through System::Reader: no settled state needed).

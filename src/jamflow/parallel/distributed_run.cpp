@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "jamflow/analysis/on_the_fly.hpp"
 #include "jamflow/config.hpp"
 #include "jamflow/errors.hpp"
 #include "jamflow/neighbor_list.hpp"
@@ -79,6 +80,7 @@ void DistributedRun::start(const System& whole) {
                      "ranks run different builds or machines of different kinds); start the run again");
   starting_ = true;
   parts_ = std::make_unique<DistributedSystem>(comm_, whole, grid_);
+  parts_->watchTracers(OnTheFlyAnalysis::tracerIds(whole.particles().size()));
 }
 
 ContactMeasures DistributedRun::evaluateForces(bool measure) { return parts_->evaluateForces(measure); }

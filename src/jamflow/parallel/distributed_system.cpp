@@ -38,6 +38,7 @@ DistributedSystem::DistributedSystem(MPI_Comm comm, const System& whole, const P
   const Particles& all = whole.particles();
   const NeighborList& list = whole.neighborList();
   const std::size_t n_all = all.size();
+  whole_size_ = n_all;
   // Until the first build, a particle belongs to the rank of the cell it is in now, and a rank's ghosts are the
   // partners its own rows list: any split works while the rows are fixed. The keys are the places in the whole
   // system's storage, which orders them as parallel::migrate's keys do.
@@ -179,33 +180,56 @@ Particles DistributedSystem::gather() {
   return whole;
 }
 
+void DistributedSystem::watchTracers(const std::vector<std::int64_t>& ids) {
+  is_tracer_.assign(whole_size_, 0);
+  for (const std::int64_t id : ids) {
+    if (id < 0 || static_cast<std::size_t>(id) >= whole_size_) throw std::logic_error("DistributedSystem: tracer id out of range");
+    is_tracer_[static_cast<std::size_t>(id)] = 1;
+  }
+  tracer_slot_.clear();
+}
+
 void DistributedSystem::gatherCorrelatorView(System& whole) {
-  // Key, id, the fluctuation velocity's inputs (v, y) and the nonaffine displacement: what the correlators
-  // read (OnTheFlyAnalysis::sample), 9 doubles of a particle's 21.
-  constexpr std::size_t kWidth = 9;
+  // Id, the fluctuation velocity's inputs (v, y) and the nonaffine displacement of each own tracer: what the
+  // correlators read (OnTheFlyAnalysis::sample).
+  constexpr std::size_t kWidth = 8;
+  if (is_tracer_.empty()) throw std::logic_error("DistributedSystem: Gather::correlators before watchTracers");
   local_.settle();
   const Particles& local = local_.particles();
   std::vector<double>& send = light_send_;
-  send.resize(ownCount() * kWidth);
-  std::size_t at = 0;
+  send.clear();
   for (std::size_t k = 0; k < local.size(); ++k) {
-    if (!is_own_[k]) continue;
-    double* r = send.data() + (at++) * kWidth;
-    r[0] = bitsAsDouble(keys_[k]), r[1] = bitsAsDouble(local.id[k]);
-    r[2] = local.vx[k], r[3] = local.vy[k], r[4] = local.vz[k], r[5] = local.y[k];
-    r[6] = local.dx_na[k], r[7] = local.dy_na[k], r[8] = local.dz_na[k];
+    if (!is_own_[k] || !is_tracer_[static_cast<std::size_t>(local.id[k])]) continue;
+    send.insert(send.end(), {bitsAsDouble(local.id[k]), local.vx[k], local.vy[k], local.vz[k], local.y[k],
+                             local.dx_na[k], local.dy_na[k], local.dz_na[k]});
   }
   const std::vector<double> recv = gatherOnRoot(comm_, send);
   if (rank_ != 0) return;
-  const std::vector<std::uint32_t>& place = placesOf(recv, kWidth, 0);
   Particles& p = whole.particles();
-  if (p.size() != place.size()) throw std::logic_error("DistributedSystem: the mirror does not hold the whole system");
-  for (std::size_t r = 0; r < place.size(); ++r) {
+  if (p.size() != whole_size_) throw std::logic_error("DistributedSystem: the mirror does not hold the whole system");
+  // Where each tracer sits in `whole`: kept while `whole`'s order stands (checked id by id), found again when a
+  // state gather or the caller reordered it.
+  const std::size_t count = recv.size() / kWidth;
+  std::vector<std::int64_t> ids(count);
+  for (std::size_t r = 0; r < count; ++r) ids[r] = doubleAsBits<std::int64_t>(recv[r * kWidth]);
+  std::sort(ids.begin(), ids.end());
+  bool placed = tracer_slot_.size() == count;
+  for (std::size_t t = 0; placed && t < count; ++t) placed = p.id[tracer_slot_[t]] == ids[t];
+  if (!placed) {
+    tracer_slot_.assign(count, ~std::uint32_t{0});
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const auto at = std::lower_bound(ids.begin(), ids.end(), p.id[i]);
+      if (at != ids.end() && *at == p.id[i]) tracer_slot_[static_cast<std::size_t>(at - ids.begin())] = static_cast<std::uint32_t>(i);
+    }
+    for (const std::uint32_t slot : tracer_slot_)
+      if (slot == ~std::uint32_t{0}) throw std::logic_error("DistributedSystem: a tracer is missing from the mirror");
+  }
+  for (std::size_t r = 0; r < count; ++r) {
     const double* v = recv.data() + r * kWidth;
-    const std::uint32_t i = place[r];
-    p.id[i] = doubleAsBits<std::int64_t>(v[1]);
-    p.vx[i] = v[2], p.vy[i] = v[3], p.vz[i] = v[4], p.y[i] = v[5];
-    p.dx_na[i] = v[6], p.dy_na[i] = v[7], p.dz_na[i] = v[8];
+    const auto t = static_cast<std::size_t>(std::lower_bound(ids.begin(), ids.end(), doubleAsBits<std::int64_t>(v[0])) - ids.begin());
+    const std::uint32_t i = tracer_slot_[t];
+    p.vx[i] = v[1], p.vy[i] = v[2], p.vz[i] = v[3], p.y[i] = v[4];
+    p.dx_na[i] = v[5], p.dy_na[i] = v[6], p.dz_na[i] = v[7];
   }
   mirrorClock(whole);
 }
@@ -222,6 +246,7 @@ void DistributedSystem::gatherInto(System& whole, Gather what) {
   if (what == Gather::state) {
     if (rank_ != 0) return;
     whole.particles() = std::move(gathered);
+    whole.noteReordered();  // the order of the last list build, which correlator gathers since did not bring
     mirrorClock(whole);
     return;
   }
@@ -277,6 +302,7 @@ void DistributedSystem::gatherInto(System& whole, Gather what) {
     for (std::uint32_t m = 0; m < c; ++m) rows.index[g * rows.stride + m] = place(doubleAsBits<std::uint64_t>(r[3 + m]));
   }
   whole.particles() = std::move(gathered);
+  whole.noteReordered();
   whole.box() = local_.box();
   whole.setStepCount(local_.stepCount());
   whole.neighborList().restore(std::move(rows));

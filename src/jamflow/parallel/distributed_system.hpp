@@ -49,10 +49,15 @@ class DistributedSystem final : public Domain {
   // On rank 0, `whole` becomes the single process's System at this step (elsewhere it is untouched; collective):
   //   checkpoint:  particles, box, step count, and the list rows with the near prefix and its schedule;
   //   state:       the same without the rows (only the list's build count, its storage-order version);
-  //   correlators: of the particles only what the correlators read (ids, velocities, y, the nonaffine
-  //                displacements), into a `whole` that already holds the whole system; the rest stays behind.
+  //   correlators: of the tracers (watchTracers) only what the correlators read (velocities, y, the nonaffine
+  //                displacements), each into the slot of `whole` that holds its id; `whole` must already hold the
+  //                whole system, and nothing else of it changes (its storage order stays as the last state or
+  //                checkpoint gather left it, and its other particles stay behind).
   enum class Gather { correlators, state, checkpoint };
   void gatherInto(System& whole, Gather what = Gather::checkpoint);
+  // The ids of the particles Gather::correlators brings to rank 0 (OnTheFlyAnalysis::tracerIds: at most 2048,
+  // whatever N, so that a correlator sample costs rank 0 the same as in one process). Alike on every rank.
+  void watchTracers(const std::vector<std::int64_t>& ids);
 
   void maxOverRanks(double* values, int count) override;
   void rebuild(Particles& local, NeighborList& list, const LeesEdwardsBox& box) override;
@@ -75,6 +80,9 @@ class DistributedSystem final : public Domain {
   std::vector<std::uint32_t> places_;  // placesOf's cache, valid for the list build places_builds_
   std::uint64_t places_builds_ = ~std::uint64_t{0};
   std::vector<double> light_send_;
+  std::size_t whole_size_ = 0;              // N
+  std::vector<char> is_tracer_;             // by id (watchTracers)
+  std::vector<std::uint32_t> tracer_slot_;  // rank 0: by tracer, its slot in the last `whole` gathered into
 };
 
 }  // namespace jamflow::parallel
