@@ -156,27 +156,40 @@ const std::vector<std::uint32_t>& DistributedSystem::placesOf(const std::vector<
     by_key[r] = {doubleAsBits<std::uint64_t>(recv[r * width + key_at]), static_cast<std::uint32_t>(r)};
   std::sort(by_key.begin(), by_key.end());
   places_.resize(n);
-  for (std::size_t k = 0; k < n; ++k) places_[by_key[k].second] = static_cast<std::uint32_t>(k);
+  record_at_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    places_[by_key[k].second] = static_cast<std::uint32_t>(k);
+    record_at_[k] = by_key[k].second;
+  }
   places_builds_ = local_.neighborList().builds();
   return places_;
 }
 
-Particles DistributedSystem::gather() {
+void DistributedSystem::gatherParticlesInto(Particles& whole) {
   local_.settle();
   const Particles& local = local_.particles();
   const std::size_t n_own = ownCount();
-  std::vector<double> send(n_own * kParticleRecord);
+  std::vector<double>& send = light_send_;
+  send.resize(n_own * kParticleRecord);
   std::size_t at = 0;
   for (std::size_t k = 0; k < local.size(); ++k)
     if (is_own_[k]) writeParticleRecord(send.data() + (at++) * kParticleRecord, local, k, keys_[k]);
   const std::vector<double> recv = gatherOnRoot(comm_, send);
-  Particles whole;
-  whole.mass = local.mass;
-  if (rank_ != 0) return whole;
+  if (rank_ != 0) return;
   const std::size_t n = recv.size() / kParticleRecord;
-  const std::vector<std::uint32_t>& place = placesOf(recv, kParticleRecord, kParticleReals + 4);
-  whole.resize(n);
-  for (std::size_t r = 0; r < n; ++r) readParticleRecord(recv.data() + r * kParticleRecord, whole, place[r]);
+  placesOf(recv, kParticleRecord, kParticleReals + 4);
+  whole.mass = local.mass;
+  if (whole.size() != n) whole.resize(n);
+  // Place by place (each record read once, every array written in order), not record by record (21 arrays
+  // written at scattered places): the gather's cost on rank 0 at N = 80000.
+  for (std::size_t i = 0; i < n; ++i)
+    readParticleRecord(recv.data() + static_cast<std::size_t>(record_at_[i]) * kParticleRecord, whole, i);
+}
+
+Particles DistributedSystem::gather() {
+  Particles whole;
+  gatherParticlesInto(whole);
+  whole.mass = local_.particles().mass;
   return whole;
 }
 
@@ -187,6 +200,7 @@ void DistributedSystem::watchTracers(const std::vector<std::int64_t>& ids) {
     is_tracer_[static_cast<std::size_t>(id)] = 1;
   }
   tracer_slot_.clear();
+  own_tracers_builds_ = ~std::uint64_t{0};
 }
 
 void DistributedSystem::gatherCorrelatorView(System& whole) {
@@ -196,13 +210,18 @@ void DistributedSystem::gatherCorrelatorView(System& whole) {
   if (is_tracer_.empty()) throw std::logic_error("DistributedSystem: Gather::correlators before watchTracers");
   local_.settle();
   const Particles& local = local_.particles();
+  // This rank's own tracers: the same local indices until the next list build.
+  if (own_tracers_builds_ != local_.neighborList().builds()) {
+    own_tracers_.clear();
+    for (std::size_t k = 0; k < local.size(); ++k)
+      if (is_own_[k] && is_tracer_[static_cast<std::size_t>(local.id[k])]) own_tracers_.push_back(static_cast<std::uint32_t>(k));
+    own_tracers_builds_ = local_.neighborList().builds();
+  }
   std::vector<double>& send = light_send_;
   send.clear();
-  for (std::size_t k = 0; k < local.size(); ++k) {
-    if (!is_own_[k] || !is_tracer_[static_cast<std::size_t>(local.id[k])]) continue;
+  for (const std::uint32_t k : own_tracers_)
     send.insert(send.end(), {bitsAsDouble(local.id[k]), local.vx[k], local.vy[k], local.vz[k], local.y[k],
                              local.dx_na[k], local.dy_na[k], local.dz_na[k]});
-  }
   const std::vector<double> recv = gatherOnRoot(comm_, send);
   if (rank_ != 0) return;
   Particles& p = whole.particles();
@@ -242,14 +261,15 @@ void DistributedSystem::mirrorClock(System& whole) const {
 
 void DistributedSystem::gatherInto(System& whole, Gather what) {
   if (what == Gather::correlators) return gatherCorrelatorView(whole);
-  Particles gathered = gather();
-  if (what == Gather::state) {
+  if (what == Gather::state) {  // into the mirror's own arrays (no new 21 arrays of N at every thermo row)
+    Particles elsewhere;
+    gatherParticlesInto(rank_ == 0 ? whole.particles() : elsewhere);
     if (rank_ != 0) return;
-    whole.particles() = std::move(gathered);
     whole.noteReordered();  // the order of the last list build, which correlator gathers since did not bring
     mirrorClock(whole);
     return;
   }
+  Particles gathered = gather();
   // Each own row as [key, count, near count, partner keys ...], gathered on rank 0 and turned into places in
   // the key order of the gathered particles.
   const Particles& local = local_.particles();

@@ -66,6 +66,7 @@ class DistributedSystem final : public Domain {
  private:
   ContactMeasures sumOverRanks(const ContactMeasures& mine);
   void gatherCorrelatorView(System& whole);
+  void gatherParticlesInto(Particles& whole);  // gather()'s work, into `whole` on rank 0
   void mirrorClock(System& whole) const;  // box, step count, the list's build count
   // Rank 0: the place in the whole system's storage of each gathered record (key at key_at of `width`).
   const std::vector<std::uint32_t>& placesOf(const std::vector<double>& recv, std::size_t width, std::size_t key_at);
@@ -78,11 +79,14 @@ class DistributedSystem final : public Domain {
   std::vector<char> is_own_;
   bool whole_uniform_ = false;  // every particle of the whole system has one radius
   std::vector<std::uint32_t> places_;  // placesOf's cache, valid for the list build places_builds_
+  std::vector<std::uint32_t> record_at_;  // its inverse: the record of each place
   std::uint64_t places_builds_ = ~std::uint64_t{0};
   std::vector<double> light_send_;
   std::size_t whole_size_ = 0;              // N
   std::vector<char> is_tracer_;             // by id (watchTracers)
   std::vector<std::uint32_t> tracer_slot_;  // rank 0: by tracer, its slot in the last `whole` gathered into
+  std::vector<std::uint32_t> own_tracers_;  // local indices of the own tracers, for the list build below
+  std::uint64_t own_tracers_builds_ = ~std::uint64_t{0};
 };
 
 }  // namespace jamflow::parallel
