@@ -65,6 +65,21 @@ int main(int argc, char** argv) {
   const bool over_ranks = argc > 1 && (std::string(argv[1]) == "run" || std::string(argv[1]) == "study");
 #ifdef JAMFLOW_HAVE_MPI
   MpiScope mpi(ranks > 1 && over_ranks, argc, argv);
+  if (mpi.on) {
+    // A launcher that started R processes without connecting them (srun without its PMIx plugin: each process
+    // is an MPI world of one) would have R ranks each run the whole point into one directory.
+    int world = 0;
+    MPI_Comm_size(MPI_COMM_WORLD, &world);
+    if (world != ranks) {
+      if (speaks)
+        std::fprintf(stderr,
+                     "jamflow: error: the launcher started %d processes but MPI connects %d of them (under Slurm: "
+                     "srun --mpi=pmix, or MpiDefault=pmix)\n",
+                     ranks, world);
+      mpi.finish();
+      return 2;
+    }
+  }
 #endif
   CLI::App app{"jamflow: rheology and dynamical heterogeneity of sheared frictionless beads (Lees-Edwards MD)"};
   app.require_subcommand(1);

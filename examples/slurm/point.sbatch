@@ -12,14 +12,16 @@
 #SBATCH --time=24:00:00
 #SBATCH --output=jamflow-point-%j.log
 set -euo pipefail
+# Open MPI connects the ranks through Slurm's PMIx plugin (srun --mpi=list); a site that names it otherwise sets
+# SRUN_MPI. Without it each process would be a world of one: jamflow refuses that with one line.
 export OMP_NUM_THREADS=${SLURM_CPUS_PER_TASK:-1}
 export OMP_PROC_BIND=close OMP_PLACES=cores
 DIR=${DIR:-runs/point-1e-4}
 RATE=${RATE:-1e-4}
 if [ -f "$DIR/checkpoint.bin" ]; then
   # Requeued or resubmitted: continue from the last checkpoint (any rank count).
-  srun --cpu-bind=cores jamflow run -o "$DIR" --resume
+  srun --mpi="${SRUN_MPI:-pmix}" --cpu-bind=cores jamflow run -o "$DIR" --resume
 else
   # shellcheck disable=SC2086
-  srun --cpu-bind=cores jamflow run -o "$DIR" --set shear.rate="$RATE" ${EXTRA:-}
+  srun --mpi="${SRUN_MPI:-pmix}" --cpu-bind=cores jamflow run -o "$DIR" --set shear.rate="$RATE" ${EXTRA:-}
 fi

@@ -12,6 +12,8 @@
 #SBATCH --time=48:00:00
 #SBATCH --output=jamflow-study-%j.log
 set -euo pipefail
+# Open MPI connects the ranks through Slurm's PMIx plugin (srun --mpi=list); a site that names it otherwise sets
+# SRUN_MPI. Without it each process would be a world of one: jamflow refuses that with one line.
 export OMP_NUM_THREADS=${SLURM_CPUS_PER_TASK:-1}
 export OMP_PROC_BIND=close OMP_PLACES=cores
 STUDY=${STUDY:-examples/hatano.toml}
@@ -21,4 +23,4 @@ resume=()
 if [ -f "$DIR/study.toml" ]; then
   resume=(--resume)  # requeued or resubmitted: finished points are kept, partial ones resume
 fi
-srun --cpu-bind=cores jamflow study "$STUDY" -o "$DIR" --ranks-per-point "$RANKS_PER_POINT" "${resume[@]}"
+srun --mpi="${SRUN_MPI:-pmix}" --cpu-bind=cores jamflow study "$STUDY" -o "$DIR" --ranks-per-point "$RANKS_PER_POINT" "${resume[@]}"
