@@ -5,7 +5,9 @@
 Only `run` and `study` run over several ranks (test_mpi_run.py, test_mpi_study.py); the other commands would
 each do the whole work into one directory: with OMPI_COMM_WORLD_SIZE, PMI_SIZE or SLURM_STEP_NUM_TASKS above 1,
 `analyze` and `export` exit 2 with one line naming the rank count and create nothing, and so do `run` and
-`study` where jamflow was built without MPI (jamflow --version says). One rank (a launcher with -np 1, or the
+`study` where jamflow was built without MPI (jamflow --version says); with MPI, `run` and `study` find that MPI
+connects only this one process of the 4 the variables announce (as under `srun --mpi=none` with another MPI)
+and exit 2 with one line saying so. One rank (a launcher with -np 1, or the
 variables at 1) runs normally. Where Open MPI's mpirun is installed, `mpirun --oversubscribe -np 2 jamflow
 analyze` is refused the same way (one line: rank 0 says it), and `-np 1 jamflow run` runs normally.
 """
@@ -28,7 +30,7 @@ def main():
     rep = jfcli.Report("mpi_launch")
     base = {k: v for k, v in os.environ.items() if k not in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS")}
 
-    def refused(cmd, env, ranks):
+    def refused(cmd, env, says):
         r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
         lines = [l for l in r.stderr.splitlines() if l.startswith("jamflow:")]
         problems = []
@@ -36,19 +38,22 @@ def main():
             problems.append(f"exit {r.returncode}, expected 2")
         if len(lines) != 1:
             problems.append(f"expected one line, stderr {r.stderr.strip()[-300:]!r}")
-        if lines and f"one of {ranks} MPI ranks" not in lines[0]:
-            problems.append(f"the line does not name {ranks} ranks: {lines[0]!r}")
+        if lines and says not in lines[0]:
+            problems.append(f"the line does not say {says!r}: {lines[0]!r}")
         return r, problems
 
     rc, out, err = jf.run("--version")
     with_mpi = "built with MPI" in out + err
     for var in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"):
         d = os.path.join(work, f"env_{var}")
-        # (A build with MPI starts MPI for `run` and `study`, which needs a real launcher: test_mpi_run.py,
-        # test_mpi_study.py.)
-        over_ranks = () if with_mpi else (("run", "-o", d, *set_args(CFG)), ("study", STUDY, "-o", d + "_study", "--dry-run"))
+        # With MPI, `run` and `study` start MPI, which connects only this one process: refused as such.
+        over_ranks = (("run", "-o", d, *set_args(CFG)), ("study", STUDY, "-o", d + "_study"))
         for command in (*over_ranks, ("analyze", d), ("export", d, "--format", "gsd", "-o", d + "_study.gsd")):
-            _, problems = refused(jf.cmd(*command), {**base, var: "4"}, 4)
+            expect = "started 4 processes but MPI connects 1" if with_mpi and command in over_ranks else "one of 4 MPI ranks"
+            env = {**base, var: "4"}
+            if with_mpi and command in over_ranks and "ASAN_OPTIONS" in env:  # Open MPI's blocks at MPI_Finalize
+                env["ASAN_OPTIONS"] += ":detect_leaks=0"
+            _, problems = refused(jf.cmd(*command), env, expect)
             for made in (d, d + "_study", d + "_study.gsd"):
                 if os.path.exists(made):
                     problems.append(f"{made} was created")
