@@ -69,7 +69,8 @@ void registerStudy(CLI::App& app, Action& action) {
                   "cores shared among its ranks)");
   cmd->add_option("--ranks-per-point", opts->ranks_per_point,
                   "Under mpirun -np R: K ranks step each point, R/K chains run at once (R a multiple of K; default 1; "
-                  "docs/parallel.md)");
+                  "docs/parallel.md)")
+      ->check(CLI::Range(1, 1 << 20));
   cmd->add_flag("--resume", opts->resume, "Continue the study in DIR: keep finished points, resume partial ones");
   cmd->add_flag("--dry-run", opts->dry_run,
                 "Print every point with its steps, particle-steps and an estimated wall time; run nothing");

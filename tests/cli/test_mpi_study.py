@@ -14,8 +14,8 @@ rates each:
   it); then --resume with R = 2, K = 1: the comparison above against a longer study run in one process;
 - kill -9 of one rank of an R = 2 study, then --resume in one process: the same comparison;
 - --dry-run under R = 4, K = 2: exit 0, the plan printed once, nothing created;
-- K that does not divide R, --jobs 2 under mpirun, an existing directory: exit 2, one line, nothing created or
-  changed; --ranks-per-point 2 without mpirun: exit 2, one line.
+- K that does not divide R, --jobs 2 under mpirun, a point too small to split over K ranks, an existing
+  directory: exit 2, one line, nothing created or changed; --ranks-per-point 2 without mpirun: exit 2, one line.
 Skipped where Open MPI's mpirun is not installed or jamflow was built without MPI (jamflow --version).
 """
 
@@ -234,7 +234,10 @@ def main():
     rep.check("dry_run", problems, totals[0] if totals else "")
 
     for name, ranks, extra, says in (("k_does_not_divide_r", 3, ["--ranks-per-point", "2"], "does not divide the 3 MPI ranks"),
-                                     ("jobs_under_mpirun", 2, ["--jobs", "2"], "--jobs 2")):
+                                     ("jobs_under_mpirun", 2, ["--jobs", "2"], "--jobs 2"),
+                                     # N = 400 has 5 list cells per side: 7 ranks (prime) cannot split it
+                                     ("point_too_small_for_k", 7, ["--ranks-per-point", "7"],
+                                      "cannot run on --ranks-per-point 7")):
         d = os.path.join(work, name)
         problems, line = one_line(mpi(ranks, short, "-o", d, *extra), says)
         if os.path.exists(d):

@@ -199,6 +199,7 @@ void DistributedSystem::watchTracers(const std::vector<std::int64_t>& ids) {
     if (id < 0 || static_cast<std::size_t>(id) >= whole_size_) throw std::logic_error("DistributedSystem: tracer id out of range");
     is_tracer_[static_cast<std::size_t>(id)] = 1;
   }
+  watched_ = static_cast<std::size_t>(std::count(is_tracer_.begin(), is_tracer_.end(), 1));
   tracer_slot_.clear();
   own_tracers_builds_ = ~std::uint64_t{0};
 }
@@ -229,6 +230,7 @@ void DistributedSystem::gatherCorrelatorView(System& whole) {
   // Where each tracer sits in `whole`: kept while `whole`'s order stands (checked id by id), found again when a
   // state gather or the caller reordered it.
   const std::size_t count = recv.size() / kWidth;
+  if (count != watched_) throw std::logic_error("DistributedSystem: a watched tracer has no owner");
   std::vector<std::int64_t> ids(count);
   for (std::size_t r = 0; r < count; ++r) ids[r] = doubleAsBits<std::int64_t>(recv[r * kWidth]);
   std::sort(ids.begin(), ids.end());

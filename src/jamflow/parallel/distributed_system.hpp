@@ -84,6 +84,7 @@ class DistributedSystem final : public Domain {
   std::vector<double> light_send_;
   std::size_t whole_size_ = 0;              // N
   std::vector<char> is_tracer_;             // by id (watchTracers)
+  std::size_t watched_ = 0;                 // how many
   std::vector<std::uint32_t> tracer_slot_;  // rank 0: by tracer, its slot in the last `whole` gathered into
   std::vector<std::uint32_t> own_tracers_;  // local indices of the own tracers, for the list build below
   std::uint64_t own_tracers_builds_ = ~std::uint64_t{0};

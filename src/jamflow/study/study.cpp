@@ -17,13 +17,16 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <numeric>
 #include <thread>
 
+#include "jamflow/decomposition.hpp"
 #include "jamflow/errors.hpp"
 #include "jamflow/files.hpp"
+#include "jamflow/neighbor_list.hpp"
 #include "jamflow/run.hpp"
 #include "jamflow/trajectory.hpp"
 #include "jamflow/study/analysis.hpp"
@@ -406,7 +409,27 @@ int studyCommand(const StudyOptions& opts) {
   if (opts.speed_ns < 0) throw InputError(fmt::format("--speed {} must be > 0", opts.speed_ns));
   // Over ranks, only the head dry-runs or analyses (the others have nothing to do and end).
   if (!head && (opts.dry_run || opts.analyze_only)) return 0;
-  const StudySpec spec = loadStudyFile(opts.study_path);
+  // Over ranks every rank reads the study file (on a shared file system); a rank that cannot, or that read other
+  // text (the chains' shares are computed from it), stops every rank with one line.
+  const StudySpec spec = [&] {
+    if (ranks == nullptr || opts.dry_run || opts.analyze_only) return loadStudyFile(opts.study_path);  // one reader
+    StudySpec loaded;
+    std::string error;
+    try {
+      loaded = loadStudyFile(opts.study_path);
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    if (const std::string failure = ranks->firstFailure(error); !failure.empty()) throw InputError(failure);
+    std::vector<std::int64_t> hash = {static_cast<std::int64_t>(std::hash<std::string>{}(loaded.text) >> 1), 0};
+    hash[1] = -hash[0];
+    ranks->combine(hash, true);  // the largest hash and the largest negated hash: equal only if all agree
+    if (hash[0] != -hash[1])
+      throw InputError(fmt::format("the MPI ranks read different texts from '{}' (it changed while they read it, or "
+                                   "the ranks see different files): start the study again",
+                                   opts.study_path));
+    return loaded;
+  }();
   const std::string dir = opts.output_dir;
 
   // Over ranks: --threads is per rank (default: this machine's cores shared among the ranks on it), one chain at
@@ -454,6 +477,17 @@ int studyCommand(const StudyOptions& opts) {
         throw InputError(fmt::format("output directory '{}' exists: use --resume to continue that study (finished "
                                      "points are kept), or choose a new directory",
                                      dir));
+      // Over groups of K > 1 ranks, every point must split into K parts (cells per side against the grid).
+      if (ranks != nullptr && ranks->ranksPerGroup() > 1)
+        for (const StudyPoint& p : spec.points) {
+          try {
+            chooseProcessorGrid(ranks->ranksPerGroup(),
+                                NeighborList::cellsPerSide(p.config.boxLength(), p.config.largeDiameter() + p.config.skin));
+          } catch (const InputError& e) {
+            throw InputError(fmt::format("point {} cannot run on --ranks-per-point {}: {}", p.dir, ranks->ranksPerGroup(),
+                                         e.what()));
+          }
+        }
       // States of all points (also checks that existing point directories belong to this study).
       if (exists)
         for (std::size_t i = 0; i < spec.points.size(); ++i) states[i] = pointState(dir, spec.points[i]);
@@ -729,7 +763,10 @@ int studyCommand(const StudyOptions& opts) {
         std::error_code rm_ec;
         fs::remove(pathIn(ro.output_dir, "checkpoint.prev.bin"), rm_ec);
         PointResult r;
-        readPointSummary(ro.output_dir, r);
+        try {  // for the log line only: over ranks a throw here would leave the group's partners waiting
+          readPointSummary(ro.output_dir, r);
+        } catch (const std::exception&) {
+        }
         log(fmt::format("{} {}: done in {:.1f} s: S = {:.5g} +- {:.2g}, P = {:.5g}, T = {:.4g}, z = {:.4g}",
                         counted(k), p.dir,
                         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), r.S, r.S_err, r.P,
@@ -766,7 +803,11 @@ int studyCommand(const StudyOptions& opts) {
     done_points = static_cast<int>(counts[0]);
     rc = static_cast<int>(codes[0]);
     std::string mine;
-    for (const auto& f : failed_points) mine += fmt::format("{}\t{}\t{}\n", f.code, f.dir, f.reason);
+    for (const auto& f : failed_points) {
+      std::string reason = f.reason;
+      std::replace_if(reason.begin(), reason.end(), [](char c) { return c == '\t' || c == '\n'; }, ' ');
+      mine += fmt::format("{}\t{}\t{}\n", f.code, f.dir, reason);
+    }
     const std::string all = ranks->gatherText(mine);
     failed_points.clear();
     for (std::size_t at = 0; at < all.size();) {
