@@ -241,6 +241,16 @@ def compare_runs(ref_dir, got_dir):
     return problems
 
 
+def one_error_line(r, says, code=2):
+    """A finished subprocess that should have exited `code` with one "jamflow:" line on stderr containing `says`:
+    (problems, that line)."""
+    lines = [l for l in r.stderr.splitlines() if l.startswith("jamflow:")]
+    problems = [] if r.returncode == code else [f"exit {r.returncode}, expected {code}"]
+    if len(lines) != 1 or says not in lines[0]:
+        problems.append(f"expected one line with {says!r}: {r.stderr[-300:]!r}")
+    return problems, lines[0] if lines else ""
+
+
 def wait_for(predicate, timeout, interval=0.002):
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:

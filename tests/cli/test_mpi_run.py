@@ -233,35 +233,19 @@ def main():
               f"line(s); {detail}")
 
     # Rank 0 alone finds the directory taken: every rank stops (exit 2), one line, the directory untouched.
-    r = mpi(2, "run", "-o", ref, *args, "--threads", "1")
-    lines = [l for l in r.stderr.splitlines() if l.startswith("jamflow:")]
-    problems = [] if r.returncode == 2 else [f"exit {r.returncode}, expected 2"]
-    if len(lines) != 1 or "exists" not in lines[0]:
-        problems.append(f"expected one line saying the directory exists: {r.stderr[-300:]!r}")
+    problems, line = jfcli.one_error_line(mpi(2, "run", "-o", ref, *args, "--threads", "1"), "exists")
     again, _ = compare_to_single(ref, ref)
-    rep.check("existing_directory", problems + again, lines[0] if lines else "")
+    rep.check("existing_directory", problems + again, line)
 
-    # A grid finer than the cells (found from the config, before anything is written).
-    d = os.path.join(work, "fine_grid")
-    r = mpi(4, "run", "-o", d, *args, "--grid", "1x1x4", "--set", "system.n=100")  # 3 cells per side
-    lines = [l for l in r.stderr.splitlines() if l.startswith("jamflow:")]
-    problems = [] if r.returncode == 2 else [f"exit {r.returncode}, expected 2"]
-    if len(lines) != 1:
-        problems.append(f"expected one line: {r.stderr[-300:]!r}")
-    if os.path.exists(d):
-        problems.append("the run directory was created")
-    rep.check("grid_finer_than_cells", problems, lines[0] if lines else "")
-
-    # A grid that does not match the ranks.
-    d = os.path.join(work, "bad_grid")
-    r = mpi(2, "run", "-o", d, *args, "--grid", "3x1x1")
-    lines = [l for l in r.stderr.splitlines() if l.startswith("jamflow:")]
-    problems = [] if r.returncode == 2 else [f"exit {r.returncode}, expected 2"]
-    if len(lines) != 1 or "3x1x1" not in lines[0]:
-        problems.append(f"expected one line naming the grid: {r.stderr[-300:]!r}")
-    if os.path.exists(d):
-        problems.append("the run directory was created")
-    rep.check("bad_grid", problems, lines[0] if lines else "")
+    # A grid finer than the cells (found from the config, before anything is written; 3 cells per side at
+    # N = 100), and a grid that does not match the ranks: nothing created.
+    for name, ranks, extra, says in (("grid_finer_than_cells", 4, ["--grid", "1x1x4", "--set", "system.n=100"], "--grid 1x1x4"),
+                                     ("bad_grid", 2, ["--grid", "3x1x1"], "3x1x1")):
+        d = os.path.join(work, name)
+        problems, line = jfcli.one_error_line(mpi(ranks, "run", "-o", d, *args, *extra), says)
+        if os.path.exists(d):
+            problems.append("the run directory was created")
+        rep.check(name, problems, line)
     return rep.finish()
 
 

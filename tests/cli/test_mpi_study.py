@@ -104,13 +104,6 @@ def main():
     env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMI_", "SLURM_"))}
     env["OMP_NUM_THREADS"] = "1"
 
-    def one_line(r, expect_in, code=2):
-        lines = [l for l in r.stderr.splitlines() if l.startswith("jamflow:")]
-        problems = [] if r.returncode == code else [f"exit {r.returncode}, expected {code}"]
-        if len(lines) != 1 or expect_in not in lines[0]:
-            problems.append(f"expected one line with {expect_in!r}: {r.stderr[-300:]!r}")
-        return problems, lines[0] if lines else ""
-
     short, long_ = os.path.join(work, "short.toml"), os.path.join(work, "long.toml")
     with open(short, "w") as f:
         f.write(spec_text(0.4))
@@ -121,7 +114,7 @@ def main():
         return subprocess.run(jf.cmd("study", *args), env=env, capture_output=True, text=True, timeout=600)
 
     r = alone(short, "-o", os.path.join(work, "x"), "--ranks-per-point", "2")
-    problems, line = one_line(r, "mpirun")
+    problems, line = jfcli.one_error_line(r, "mpirun")
     if os.path.exists(os.path.join(work, "x")):
         problems.append("the study directory was created")
     rep.check("ranks_per_point_without_mpirun", problems, line)
@@ -239,14 +232,14 @@ def main():
                                      ("point_too_small_for_k", 7, ["--ranks-per-point", "7"],
                                       "cannot run on --ranks-per-point 7")):
         d = os.path.join(work, name)
-        problems, line = one_line(mpi(ranks, short, "-o", d, *extra), says)
+        problems, line = jfcli.one_error_line(mpi(ranks, short, "-o", d, *extra), says)
         if os.path.exists(d):
             problems.append("the study directory was created")
         rep.check(name, problems, line)
 
     d = os.path.join(work, "ranks2_k1")
     before = {p: jfcli.read_bytes(p) for p in glob.glob(os.path.join(d, "**", "*.csv"), recursive=True)}
-    problems, line = one_line(mpi(2, short, "-o", d, "--no-figures"), "exists")
+    problems, line = jfcli.one_error_line(mpi(2, short, "-o", d, "--no-figures"), "exists")
     after = {p: jfcli.read_bytes(p) for p in glob.glob(os.path.join(d, "**", "*.csv"), recursive=True)}
     if before != after:
         problems.append("the existing study changed")

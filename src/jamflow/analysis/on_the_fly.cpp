@@ -230,13 +230,13 @@ OnTheFlyAnalysis::OnTheFlyAnalysis(const Config& cfg, const System& sys) : impl_
   // One correlator sample every `every` steps: all counts below are in samples, a.dt is the sample spacing.
   a.every = cfg.correlationEverySteps();
   a.dt = cfg.dt * static_cast<double>(a.every);
-  a.K = std::min(a.n, kMaxTracers);
+  a.tracer_id = tracerIds(a.n);
+  a.K = a.tracer_id.size();
   a.planned_steps = cfg.stepsForStrain(cfg.strain) / a.every;
   const std::int64_t ten_over_rate =
       cfg.rate > 0 ? static_cast<std::int64_t>(std::ceil(10.0 / (cfg.rate * a.dt))) : 1000000;
   const std::int64_t cover = std::max<std::int64_t>({ten_over_rate, a.planned_steps, 16});
   a.block_len = std::max<std::int64_t>(1, (a.planned_steps + kBlocks - 1) / kBlocks);
-  a.tracer_id = tracerIds(a.n);
   a.tracer_of_id.assign(a.n, -1);
   for (std::size_t k = 0; k < a.K; ++k) a.tracer_of_id[static_cast<std::size_t>(a.tracer_id[k])] = static_cast<std::int32_t>(k);
   a.vcorr = MultiTau<float>(3, a.K, kPv, levelsFor(cover, kPv), CorrKernel::Product, Coarsen::Average);

@@ -175,10 +175,10 @@ void DistributedSystem::gatherParticlesInto(Particles& whole) {
   for (std::size_t k = 0; k < local.size(); ++k)
     if (is_own_[k]) writeParticleRecord(send.data() + (at++) * kParticleRecord, local, k, keys_[k]);
   const std::vector<double> recv = gatherOnRoot(comm_, send);
+  whole.mass = local.mass;
   if (rank_ != 0) return;
   const std::size_t n = recv.size() / kParticleRecord;
   placesOf(recv, kParticleRecord, kParticleReals + 4);
-  whole.mass = local.mass;
   if (whole.size() != n) whole.resize(n);
   // Place by place (each record read once, every array written in order), not record by record (21 arrays
   // written at scattered places): the gather's cost on rank 0 at N = 80000.
@@ -189,7 +189,6 @@ void DistributedSystem::gatherParticlesInto(Particles& whole) {
 Particles DistributedSystem::gather() {
   Particles whole;
   gatherParticlesInto(whole);
-  whole.mass = local_.particles().mass;
   return whole;
 }
 
@@ -325,9 +324,8 @@ void DistributedSystem::gatherInto(System& whole, Gather what) {
   }
   whole.particles() = std::move(gathered);
   whole.noteReordered();
-  whole.box() = local_.box();
-  whole.setStepCount(local_.stepCount());
-  whole.neighborList().restore(std::move(rows));
+  mirrorClock(whole);
+  whole.neighborList().restore(std::move(rows));  // the rows, with the build count and strain they carry
   whole.neighborList().noteRadii(whole.particles());
 }
 

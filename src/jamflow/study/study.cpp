@@ -258,12 +258,49 @@ SpeedModel buildSpeedModel(const StudySpec& spec, const std::string& dir, int th
   return m;
 }
 
+// Chains (indices into spec.chains) longest first by particle-steps.
+std::vector<std::size_t> chainsLongestFirst(const StudySpec& spec, std::vector<double>& cost) {
+  std::vector<std::size_t> order(spec.chains.size());
+  cost.assign(spec.chains.size(), 0.0);
+  for (std::size_t c = 0; c < spec.chains.size(); ++c) {
+    order[c] = c;
+    for (int pi : spec.chains[c].points) cost[c] += spec.points[static_cast<std::size_t>(pi)].particleSteps();
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
+  return order;
+}
+
+// The chains of each group of ranks: in `order`, each to the group with the least cost so far (the lowest
+// group on a tie): the longest-processing-time rule, fixed before anything runs.
+std::vector<std::vector<std::size_t>> assignChains(const std::vector<std::size_t>& order, const std::vector<double>& cost,
+                                                   int groups) {
+  std::vector<std::vector<std::size_t>> mine(static_cast<std::size_t>(groups));
+  std::vector<double> load(static_cast<std::size_t>(groups), 0.0);
+  for (std::size_t c : order) {
+    const auto g = static_cast<std::size_t>(std::min_element(load.begin(), load.end()) - load.begin());
+    mine[g].push_back(c);
+    load[g] += cost[c];
+  }
+  return mine;
+}
+
+// The largest of the shares' summed costs.
+double longestShare(const std::vector<std::vector<std::size_t>>& shares, const std::vector<double>& cost) {
+  double most = 0.0;
+  for (const auto& share : shares) {
+    double t = 0.0;
+    for (std::size_t c : share) t += cost[c];
+    most = std::max(most, t);
+  }
+  return most;
+}
+
 // Longest-processing-time assignment of chain costs to `jobs` workers; returns the makespan.
-double makespan(std::vector<double> costs, int jobs) {
-  std::sort(costs.rbegin(), costs.rend());
-  std::vector<double> load(static_cast<std::size_t>(std::max(1, jobs)), 0.0);
-  for (double c : costs) *std::min_element(load.begin(), load.end()) += c;
-  return *std::max_element(load.begin(), load.end());
+double makespan(const std::vector<double>& costs, int jobs) {
+  std::vector<std::size_t> order(costs.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return costs[a] > costs[b]; });
+  return longestShare(assignChains(order, costs, std::max(1, jobs)), costs);
 }
 
 int totalThreads(int requested) {
@@ -360,36 +397,6 @@ int analyseAndDraw(const std::string& dir, const StudySpec& spec, const StudyOpt
   return 0;
 }
 
-namespace {
-
-// Chains (indices into spec.chains) longest first by particle-steps.
-std::vector<std::size_t> chainsLongestFirst(const StudySpec& spec, std::vector<double>& cost) {
-  std::vector<std::size_t> order(spec.chains.size());
-  cost.assign(spec.chains.size(), 0.0);
-  for (std::size_t c = 0; c < spec.chains.size(); ++c) {
-    order[c] = c;
-    for (int pi : spec.chains[c].points) cost[c] += spec.points[static_cast<std::size_t>(pi)].particleSteps();
-  }
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
-  return order;
-}
-
-// The chains of each group of ranks: in `order`, each to the group with the least cost so far (the lowest
-// group on a tie): the longest-processing-time rule, fixed before anything runs.
-std::vector<std::vector<std::size_t>> assignChains(const std::vector<std::size_t>& order, const std::vector<double>& cost,
-                                                   int groups) {
-  std::vector<std::vector<std::size_t>> mine(static_cast<std::size_t>(groups));
-  std::vector<double> load(static_cast<std::size_t>(groups), 0.0);
-  for (std::size_t c : order) {
-    const auto g = static_cast<std::size_t>(std::min_element(load.begin(), load.end()) - load.begin());
-    mine[g].push_back(c);
-    load[g] += cost[c];
-  }
-  return mine;
-}
-
-}  // namespace
-
 int studyCommand(const StudyOptions& opts) {
   StudyRanks* const ranks = opts.ranks;
   // The process that holds the study directory: the only one, or rank 0 of the world.
@@ -478,13 +485,13 @@ int studyCommand(const StudyOptions& opts) {
                                      "points are kept), or choose a new directory",
                                      dir));
       // Over groups of K > 1 ranks, every point must split into K parts (cells per side against the grid).
-      if (ranks != nullptr && ranks->ranksPerGroup() > 1)
+      if (per_group > 1)
         for (const StudyPoint& p : spec.points) {
           try {
-            chooseProcessorGrid(ranks->ranksPerGroup(),
+            chooseProcessorGrid(per_group,
                                 NeighborList::cellsPerSide(p.config.boxLength(), p.config.largeDiameter() + p.config.skin));
           } catch (const InputError& e) {
-            throw InputError(fmt::format("point {} cannot run on --ranks-per-point {}: {}", p.dir, ranks->ranksPerGroup(),
+            throw InputError(fmt::format("point {} cannot run on --ranks-per-point {}: {}", p.dir, per_group,
                                          e.what()));
           }
         }
@@ -541,17 +548,11 @@ int studyCommand(const StudyOptions& opts) {
     }
     std::vector<double> chain_cost;
     for (const ChainWork& c : chain_work) chain_cost.push_back(std::accumulate(c.seconds.begin(), c.seconds.end(), 0.0));
-    double wall = pooled ? simulateMakespan(chain_work, total) : makespan(chain_cost, jobs);
-    if (ranks != nullptr) {
-      // The groups' fixed shares of the chains, each point K times as fast as on one rank (an upper bound on the
-      // speed: docs/scaling.md gives the measured efficiency).
-      wall = 0.0;
-      for (const auto& share : assignChains(order, cost, groups)) {
-        double t = 0.0;
-        for (std::size_t c : share) t += chain_cost[c] / per_group;
-        wall = std::max(wall, t);
-      }
-    }
+    // Over ranks: the groups' fixed shares of the chains, each point K times as fast as on one rank (an upper
+    // bound on the speed: docs/scaling.md gives the measured efficiency).
+    const double wall = pooled             ? simulateMakespan(chain_work, total)
+                        : ranks != nullptr ? longestShare(assignChains(order, cost, groups), chain_cost) / per_group
+                                           : makespan(chain_cost, jobs);
     double cpu = 0.0;
     for (double c : chain_cost) cpu += c;
     std::printf("speed: %s\n", speed.source.c_str());
