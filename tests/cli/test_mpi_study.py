@@ -10,7 +10,7 @@ rates each:
 - R = 4, K = 2 (two groups of two ranks): exit 0; trajectory.h5 and the correlator files the same bits,
   thermo.csv within 1e-12 of each column's largest magnitude (the contact measures are summed over ranks in
   another order, test_mpi_run.py), summary.csv's values within 1e-12 relatively, exponents.json's too;
-- SIGTERM to an R = 4, K = 2 study once a point has finished: mpirun fails, one "interrupted" line (rank 0 says
+- SIGTERM to every rank of an R = 4, K = 2 study once a point has finished: mpirun fails, one "interrupted" line (rank 0 says
   it); then --resume with R = 2, K = 1: the comparison above against a longer study run in one process;
 - kill -9 of one rank of an R = 2 study, then --resume in one process: the same comparison;
 - --dry-run under R = 4, K = 2: exit 0, the plan printed once, nothing created;
@@ -176,13 +176,16 @@ def main():
             not os.path.exists(os.path.join(os.path.dirname(c), "summary.json"))
             for c in glob.glob(os.path.join(d, "N*", "rate*", "checkpoint.bin")))
 
-    # SIGTERM to an R = 4, K = 2 study (mpirun forwards it), then --resume with R = 2, K = 2: the partial points
+    # SIGTERM to every rank of an R = 4, K = 2 study, then --resume with R = 2, K = 2: the partial points
     # continue over two ranks from checkpoints written by another group.
     d = os.path.join(work, "term")
     p = subprocess.Popen(mpi_cmd(4, long_, "-o", d, "--ranks-per-point", "2", "--no-figures"), env=mpi_env,
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     jfcli.wait_for(lambda: started_second(d) or p.poll() is not None, 300, interval=0.01)
-    p.send_signal(signal.SIGTERM)
+    # SIGTERM to every rank, as Slurm's scancel sends it (mpirun, signalled itself, would SIGKILL the ranks 1 s
+    # after forwarding it: too soon for a sanitizer build to end the study).
+    for pid in subprocess.run(["pgrep", "-P", str(p.pid)], capture_output=True, text=True).stdout.split():
+        os.kill(int(pid), signal.SIGTERM)
     p.wait(timeout=300)
     err_text = p.stderr.read()
     problems = []
