@@ -80,6 +80,9 @@ jamflow_cli_test(mpi_run 600 ${CLI_TESTS}/test_mpi_run.py ${JAMFLOW_BIN} ${CLI_W
 # mpirun -np R jamflow study --ranks-per-point K: the single process's study at K = 1 and 2, SIGTERM and kill -9
 # then --resume at another R
 jamflow_cli_test(mpi_study 600 ${CLI_TESTS}/test_mpi_study.py ${JAMFLOW_BIN} ${CLI_WORK})
+# Their mpirun ranks claim CTest slots as the MPI unit tests do (tests/mpi/CMakeLists.txt says why).
+set_tests_properties(cli.mpi_launch PROPERTIES PROCESSORS 2)
+set_tests_properties(cli.mpi_run cli.mpi_study PROPERTIES PROCESSORS 4)
 jamflow_cli_test(progress 120 ${CLI_TESTS}/test_progress.py ${JAMFLOW_BIN} ${CLI_WORK})
 
 # jamflow export and run --from FILE (tests/cli/test_export.py; docs/interchange.md): GSD checked with gsd.hoomd,

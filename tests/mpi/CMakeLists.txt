@@ -19,8 +19,11 @@ if(JAMFLOW_HAVE_MPI)
       add_test(NAME mpi.${name}.np${r}
                COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${r} ${MPIEXEC_PREFLAGS}
                        $<TARGET_FILE:jamflow_mpi_${name}_test> ${MPIEXEC_POSTFLAGS})
-      # Open MPI: allow more ranks than cores, and root (CI containers run as root).
-      set_tests_properties(mpi.${name}.np${r} PROPERTIES LABELS mpi TIMEOUT ${MPI_TIMEOUT}
+      # Open MPI: allow more ranks than cores, and root (CI containers run as root). PROCESSORS: the ranks
+      # claim their CTest slots (capped at -j), so that ctest -j 2 runs nothing beside four ranks on two
+      # cores: a rank descheduled by another test stalls every collective (10× slower under two busy
+      # processes, past the timeout).
+      set_tests_properties(mpi.${name}.np${r} PROPERTIES LABELS mpi TIMEOUT ${MPI_TIMEOUT} PROCESSORS ${r}
         ENVIRONMENT "${MPI_TEST_ENV}")
     endforeach()
   endforeach()
