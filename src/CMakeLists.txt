@@ -33,6 +33,7 @@ add_library(jamflow_base${V} ${KIND}
   jamflow/statistics.cpp
   jamflow/optimize.cpp
   jamflow/thread_model.cpp
+  jamflow/thread_probe.cpp
 )
 target_include_directories(jamflow_base${V} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

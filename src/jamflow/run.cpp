@@ -2,6 +2,7 @@
 #include "jamflow/run.hpp"
 #include "jamflow/format.hpp"
 #include "jamflow/thread_model.hpp"
+#include "jamflow/thread_probe.hpp"
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -153,15 +154,19 @@ int runCommand(const RunOptions& opts) {
     }
     cfg.validate();
   }
-  // Threads: --threads, else OMP_NUM_THREADS, else as many as pay at this N (thread_model.hpp); a study passes
-  // its own count and may change it while the point runs (thread_budget).
+  // Threads: --threads, else OMP_NUM_THREADS, else measured in one process (thread_probe.hpp: the fewest that
+  // step fastest here, now), over ranks as many as pay at this N (thread_model.hpp). A study passes a core
+  // budget that may change while the point runs (thread_budget); the probe picks within it.
   int threads_now = opts.threads;
+  std::optional<ThreadProbe> thread_probe;
   if (threads_now <= 0) {
     const char* env = std::getenv("OMP_NUM_THREADS");
     // Ranks on one machine share its cores.
     const int cores = std::max(1, omp_get_num_procs() / (stepper ? stepper->ranksHere() : 1));
     if (env && std::atoi(env) > 0) {
       threads_now = std::atoi(env);
+    } else if (stepper == nullptr) {
+      thread_probe.emplace(cores);
     } else {
       const std::int64_t n = cfg.n;
       threads_now = usefulThreads(n, cores);
@@ -170,9 +175,29 @@ int runCommand(const RunOptions& opts) {
                      "this size (--threads overrides)\n",
                      static_cast<long long>(n), threads_now, cores, 100 * kMinThreadGain);
     }
+  } else if (opts.thread_budget != nullptr && stepper == nullptr) {
+    thread_probe.emplace(threads_now);
   }
+  if (thread_probe) threads_now = thread_probe->threads();
   omp_set_num_threads(threads_now);
-  int threads_most = threads_now;
+  // Steps on each thread count (the summary's "threads" is the count that took the most); no allocation
+  // while stepping.
+  std::vector<std::int64_t> steps_on_threads(static_cast<std::size_t>(std::max(threads_now, omp_get_num_procs())) + 1, 0);
+  std::vector<double> seconds_on_threads(steps_on_threads.size(), 0.0);
+  auto slotOf = [&](int t) { return std::min(static_cast<std::size_t>(std::max(t, 0)), steps_on_threads.size() - 1); };
+  int probe_choice_said = thread_probe ? thread_probe->most() : 0;
+  auto sayProbe = [&] {  // after a probe: say when it runs on fewer threads than it may, or changed its mind
+    const std::vector<int>& c = thread_probe->candidates();
+    const std::vector<double>& s = thread_probe->lastSpeedups();
+    if (quiet || thread_probe->threads() == probe_choice_said) return;
+    probe_choice_said = thread_probe->threads();
+    std::string measured;
+    for (std::size_t k = 1; k < c.size(); ++k)
+      measured += fmt::format("{}{} threads {:.2f}x", k > 1 ? ", " : "", c[k], s[k]);
+    std::fprintf(stderr, "%sjamflow: N = %lld runs on %d of %d threads: measured against one thread, %s "
+                 "(--threads overrides)\n", ::isatty(STDERR_FILENO) == 1 ? "\n" : "", static_cast<long long>(cfg.n),
+                 thread_probe->threads(), thread_probe->most(), measured.c_str());
+  };
 
   // Where a checkpoint fixes the system's config, the System is replaced in place (destroyed first, then
   // built again in the same storage, to which `sys` keeps referring): never two copies of the state at once.
@@ -329,16 +354,25 @@ int runCommand(const RunOptions& opts) {
       const bool observed = measure || snapshot_now || checkpoint_now;
       if (opts.thread_budget) {
         const int b = opts.thread_budget->load(std::memory_order_relaxed);
-        if (b > 0 && b != threads_now) {
+        if (thread_probe && b > 0 && b != thread_probe->most())
+          thread_probe->setMost(b);
+        else if (!thread_probe && b > 0 && b != threads_now)
           omp_set_num_threads(threads_now = b);
-          threads_most = std::max(threads_most, b);
-        }
       }
+      if (thread_probe && thread_probe->threads() != threads_now) omp_set_num_threads(threads_now = thread_probe->threads());
       const auto ts0 = std::chrono::steady_clock::now();
       const ContactMeasures m = stepOnce(measure, observed);
+      const double step_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts0).count();
+      ++steps_on_threads[slotOf(threads_now)];
+      seconds_on_threads[slotOf(threads_now)] += step_seconds;
       if (next > warmup_steps) {
-        measured_wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - ts0).count();
+        measured_wall += step_seconds;
         ++measured_steps;
+      }
+      if (thread_probe) {
+        const int probes = thread_probe->probesDone();
+        thread_probe->stepTook(step_seconds);
+        if (thread_probe->probesDone() != probes) sayProbe();
       }
       int sig = g_signal.load();
       if (stepper != nullptr) {
@@ -429,14 +463,21 @@ int runCommand(const RunOptions& opts) {
   for (int l = 0; l < kLayers; ++l) layer_list += fmt::format("{}{}", l ? ", " : "", jsonNumber(mean_layers[l]));
   std::string extra = analysis->summaryJson();
   if (!extra.empty()) extra = "  " + extra + ",\n";
+  const auto busiest = std::max_element(steps_on_threads.begin(), steps_on_threads.end());
+  const auto threads_reported = *busiest > 0 ? busiest - steps_on_threads.begin() : threads_now;
+  std::string seconds_by_threads;  // {"1": s, "2": s}: this process's stepping time on each thread count used
+  for (std::size_t t = 0; t < steps_on_threads.size(); ++t)
+    if (steps_on_threads[t] > 0)
+      seconds_by_threads += fmt::format("{}\"{}\": {}", seconds_by_threads.empty() ? "" : ", ", t,
+                                        jsonNumber(seconds_on_threads[t]));
   const std::string json = fmt::format(
       "{{\n{}{}  \"energy_balance\": {},\n  \"max_profile_deviation\": {},\n"
       "  \"layer_vx\": [{}],\n  \"samples\": {},\n  \"steps\": {},\n  \"measured_strain\": {},\n  \"n\": {},\n"
       "  \"L\": {},\n  \"rate\": {},\n  \"neighbor_builds\": {},\n  \"wall_seconds\": {},\n  \"ns_per_particle_step\": {},\n"
-      "  \"threads\": {}\n}}\n",
+      "  \"threads\": {},\n  \"step_seconds_by_threads\": {{{}}}\n}}\n",
       extra, thermo_json, jsonNumber(balance), jsonNumber(deviation), layer_list, series.front().size(), total_steps,
       jsonNumber(cfg.strain), cfg.n, jsonNumber(sys.box().length()), jsonNumber(cfg.rate), sys.neighborList().builds(),
-      jsonNumber(total_wall), jsonNumber(ns_per), threads_most);
+      jsonNumber(total_wall), jsonNumber(ns_per), threads_reported, seconds_by_threads);
   writeCheckpoint(dir, sys, state, thermo, *analysis, total_wall);
   thermo.close();
   traj.close();

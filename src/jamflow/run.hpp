@@ -54,7 +54,7 @@ struct RunOptions {
   std::string from_dir;                // continue from another run's final state, or start from a file
                                        // (LAMMPS data or GSD: interchange.hpp)
   std::int64_t from_frame = -1;        // the GSD frame of a from_dir file (-1: the last)
-  int threads = 0;                     // 0: usefulThreads(N, cores) (study/scheduler.hpp), said on stderr
+  int threads = 0;                     // 0: measured (thread_probe.hpp; over ranks usefulThreads), said on stderr
   // When set, the thread count follows this value, read every step (a study re-packs its cores while the
   // point runs; results do not depend on the thread count).
   const std::atomic<int>* thread_budget = nullptr;

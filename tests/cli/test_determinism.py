@@ -7,9 +7,13 @@ Runs the same config and seed twice with --threads 1 and twice with --threads 2 
     from timings),
   * 1 and 2 threads give a bit-identical thermo.csv too (the design: full neighbour list, each particle sums its
     own forces in list order, reductions in a fixed order),
+  * without --threads (the measured choice, thread_probe.hpp: on 2 or more cores the run steps windows on 1
+    and 2 threads and changes between them mid-run), thermo.csv is bit-identical to --threads 1, and the
+    summary's "threads" is a count it may use,
   * a different seed gives a different thermo.csv (the comparison is not vacuous).
 """
 
+import json
 import os
 import sys
 
@@ -35,6 +39,25 @@ def main():
     rep.check("same seed, --threads 1 twice: identical", jfcli.compare_runs(dirs["t1a"], dirs["t1b"]))
     rep.check("same seed, --threads 2 twice: identical", jfcli.compare_runs(dirs["t2a"], dirs["t2b"]))
     rep.check("same seed, --threads 1 vs 2: identical", jfcli.compare_runs(dirs["t1a"], dirs["t2a"]))
+    # Long enough (4000 steps at N = 2000) for the probe's windows on 1 and 2 threads.
+    cores = os.cpu_count() or 1
+    env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
+    long_cfg = set_args(fast(system__n=2000, run__strain=7.8, output__snapshot_every=1, output__checkpoint_every=1))
+    got = {}
+    for label, extra in (("long_t1", ["--threads", "1"]), ("measured", [])):
+        d = os.path.join(work, label)
+        rc, _, err = jf.run("run", "-o", d, *long_cfg, "--quiet", *extra, timeout=300, env=env)
+        if rc != 0:
+            rep.fail(f"run {label}", f"{jfcli.signal_name(rc)}: {err.strip()[-300:]}")
+            return rep.finish()
+        got[label] = d
+    problems = jfcli.compare_runs(got["long_t1"], got["measured"])
+    with open(os.path.join(got["measured"], "summary.json")) as f:
+        used = json.load(f)["step_seconds_by_threads"]
+    if cores >= 2 and not {"1", "2"} <= set(used):
+        problems.append(f"on {cores} cores the run did not step on both 1 and 2 threads: {used}")
+    rep.check(f"threads measured ({cores} cores; stepping seconds by thread count {used}): identical to "
+              "--threads 1", problems)
     same = jfcli.read_bytes(os.path.join(dirs["t1a"], "thermo.csv")) == jfcli.read_bytes(
         os.path.join(dirs["seed2"], "thermo.csv"))
     rep.check("another seed: thermo.csv differs", ["seeds 1 and 2 gave the same thermo.csv"] if same else [])

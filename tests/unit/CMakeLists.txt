@@ -15,6 +15,7 @@ add_executable(jamflow_unit_tests
   test_golden.cpp
   test_checkpoint.cpp
   test_work_split.cpp
+  test_thread_probe.cpp
   test_exact_sum.cpp
   test_decomposition.cpp
   test_system.cpp
