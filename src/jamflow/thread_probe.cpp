@@ -44,7 +44,7 @@ void ThreadProbe::stepTook(double seconds) {
     return;
   }
   // The first step of a window changes the thread count and refits the work split: not counted.
-  if (window_steps_ > 0) times_[window_ % candidates_.size()].push_back(seconds);
+  if (window_steps_ > 0) times_[current()].push_back(seconds);
   ++window_steps_;
   window_seconds_ += seconds;
   if (window_steps_ > kWindowSteps && window_seconds_ >= kWindowSeconds) {

@@ -5,7 +5,7 @@
 // 0.92× one thread at N = 4119 there, bench/RESULTS.md). Results do not depend on the thread count (fixed-order
 // sums), so the run can simply try:
 //   a probe times alternating windows of steps on each candidate count (1, 2, 4, … up to the most allowed, and
-//   the most itself), each window at least kWindowSteps steps and kWindowSeconds long, two rounds; a count's
+//   the most itself; the most first), each window at least kWindowSteps steps and kWindowSeconds long, two rounds; a count's
 //   cost is the median step time over its windows (the first step of a window, which refits the work split,
 //   left out), and the run keeps the fewest threads within kMinGain of the fastest cost.
 // Probes repeat after every kReprobeSeconds of stepping (the machine's speed drifts) and when the most allowed
@@ -20,14 +20,14 @@ namespace jamflow {
 class ThreadProbe {
  public:
   static constexpr std::int64_t kWindowSteps = 16;
-  static constexpr double kWindowSeconds = 0.02;
+  static constexpr double kWindowSeconds = 0.01;
   static constexpr int kRounds = 2;
   static constexpr double kMinGain = 0.05;
   static constexpr double kReprobeSeconds = 300.0;
 
   explicit ThreadProbe(int most);
   // The thread count for the next step.
-  int threads() const { return probing() ? candidates_[window_ % candidates_.size()] : chosen_; }
+  int threads() const { return probing() ? candidates_[current()] : chosen_; }
   // The step taken on threads() lasted `seconds`.
   void stepTook(double seconds);
   // A new upper bound (a study's budget): the probe starts again over the counts it allows.
@@ -43,6 +43,8 @@ class ThreadProbe {
 
  private:
   std::size_t windows() const { return candidates_.size() > 1 ? kRounds * candidates_.size() : 0; }
+  // The candidate of the current window: the most threads first, so that a budget that grows is used at once.
+  std::size_t current() const { return candidates_.size() - 1 - window_ % candidates_.size(); }
   void start();
   void finish();
 

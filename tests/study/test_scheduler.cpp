@@ -64,4 +64,9 @@ TEST(Makespan, SimulationOfThePolicy) {
   EXPECT_GT(t, 450.0 - 1e-9);
   // One core: the plain sum.
   EXPECT_NEAR(simulateMakespan(mixed, 1), 900.0, 1e-9);
+  // Measured speed-ups instead of the model (the dry run's calibration): 2 threads at 1.5x. The small chains
+  // fill the second core for 300 s, the long chain's first point ends then, its second (300 s of one thread)
+  // runs on both cores: 300 + 300 / 1.5 = 500 s; at 1.0x (a second thread that does not pay) 600 s.
+  EXPECT_NEAR(simulateMakespan(mixed, 2, [](std::int64_t, int budget) { return budget > 1 ? 1.5 : 1.0; }), 500.0, 1e-9);
+  EXPECT_NEAR(simulateMakespan(mixed, 2, [](std::int64_t, int) { return 1.0; }), 600.0, 1e-9);
 }

@@ -213,7 +213,7 @@ TEST(StudyEndToEnd, DryRunAndBadInput) {
 
 TEST(StudyEndToEnd, AutoJobsRepackCoresAndKeepTheBits) {
   // Two chains, N = 500 (short) and N = 2500 (long): under --jobs auto on 2 cores the small chain's core goes
-  // to the large point once the small chain is done (its summary says 2 threads), and every thermo.csv is
+  // to the large point once the small chain is done (it steps on 2 threads), and every thermo.csv is
   // byte-identical to a one-job, one-thread study of the same file.
   TempDir tmp;
   const std::string bin = JAMFLOW_BIN_PATH;
@@ -230,8 +230,10 @@ TEST(StudyEndToEnd, AutoJobsRepackCoresAndKeepTheBits) {
     EXPECT_FALSE(a.empty()) << point;
     EXPECT_EQ(a, slurp(tmp.path + "/B" + point + "/thermo.csv")) << point;
   }
+  // The large point stepped on 2 threads once the core was its (whether it kept them is its probe's measured
+  // choice, thread_probe.hpp).
   const std::string big = slurp(tmp.path + "/A/N2500_seed1/rate1e-01/summary.json");
-  EXPECT_NE(big.find("\"threads\": 2"), std::string::npos) << big;
+  EXPECT_NE(big.find("\"2\": "), std::string::npos) << big;
   const std::string small = slurp(tmp.path + "/A/N500_seed1/rate1e-01/summary.json");
   EXPECT_NE(small.find("\"threads\": 1"), std::string::npos) << small;
 }

@@ -1,6 +1,6 @@
 // ThreadProbe (thread_probe.hpp) against step times with a known answer: a machine whose step time on t
-// threads is given, the probe must keep the fewest threads within 5 % of the fastest, repeat after
-// kReprobeSeconds of stepping and follow a new budget.
+// threads is given, the probe must keep the fewest threads within 5 % of the fastest, try the most threads
+// first, repeat after kReprobeSeconds of stepping and follow a new budget.
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -26,6 +26,7 @@ std::map<int, int> stepUntilChosen(ThreadProbe& probe, const std::function<doubl
 TEST(ThreadProbe, KeepsTheCountThatPays) {
   ThreadProbe probe(2);
   EXPECT_TRUE(probe.probing());
+  EXPECT_EQ(probe.threads(), 2);  // the most first
   // 2 threads take 0.6 of one thread's time (a 1.67x speed-up).
   const auto steps = stepUntilChosen(probe, [](int t) { return t == 1 ? 1e-3 : 0.6e-3; });
   EXPECT_FALSE(probe.probing());
@@ -92,6 +93,7 @@ TEST(ThreadProbe, OneAllowedThreadNeverProbes) {
   // A budget that grows starts a probe; one that shrinks below the choice caps it at once.
   probe.setMost(2);
   EXPECT_TRUE(probe.probing());
+  EXPECT_EQ(probe.threads(), 2);  // a grown budget is used at once
   stepUntilChosen(probe, [](int t) { return t == 1 ? 1e-3 : 0.5e-3; });
   EXPECT_EQ(probe.threads(), 2);
   probe.setMost(1);

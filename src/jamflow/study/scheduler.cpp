@@ -70,7 +70,7 @@ void CorePool::rebalance() {
   }
 }
 
-double simulateMakespan(const std::vector<ChainWork>& chains, int cores) {
+double simulateMakespan(const std::vector<ChainWork>& chains, int cores, const SpeedupFunction& speedup) {
   // The pool itself decides the threads (the policy is written once); this loop only advances time.
   cores = std::max(1, cores);
   std::vector<std::size_t> order(chains.size());
@@ -107,7 +107,7 @@ double simulateMakespan(const std::vector<ChainWork>& chains, int cores) {
       return;
     }
   };
-  auto speed = [&](int id) { return threadSpeedup(nOf(w[static_cast<std::size_t>(id)]), pool.budget(id)->load()); };
+  auto speed = [&](int id) { return speedup(nOf(w[static_cast<std::size_t>(id)]), pool.budget(id)->load()); };
   for (int id = 0; id < workers; ++id) startNext(id);
   double now = 0.0;
   while (true) {

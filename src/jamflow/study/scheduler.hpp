@@ -12,6 +12,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <mutex>
 #include <vector>
 
@@ -20,12 +21,14 @@
 namespace jamflow::study {
 
 // Wall time of chains (each a list of (N, single-thread seconds) points run in order) on `cores` cores under
-// the CorePool policy, by event simulation with the speed-up model; the dry run's estimate.
+// the CorePool policy, by event simulation; the dry run's estimate. The pool hands out cores by the model;
+// `speedup(N, t)` is how fast a point then runs on a budget of t (the dry run passes measured speed-ups).
 struct ChainWork {
   std::vector<std::int64_t> n;
   std::vector<double> seconds;  // single-thread seconds of each point
 };
-double simulateMakespan(const std::vector<ChainWork>& chains, int cores);
+using SpeedupFunction = std::function<double(std::int64_t n, int threads)>;
+double simulateMakespan(const std::vector<ChainWork>& chains, int cores, const SpeedupFunction& speedup = threadSpeedup);
 
 class CorePool {
  public:

@@ -135,19 +135,33 @@ std::string formatDuration(double s) {
 }
 
 // -------------------------------------------------------------------------------------------------- speed
+// A positive quantity tabulated at some N, interpolated log-log between them (constant beyond the ends).
+double logLogAt(const std::map<std::int64_t, double>& table, std::int64_t n) {
+  if (table.empty()) return NAN;
+  auto hi = table.lower_bound(n);
+  if (hi == table.end()) return std::prev(hi)->second;
+  if (hi->first == n || hi == table.begin()) return hi->second;
+  auto lo = std::prev(hi);
+  const double f = std::log(static_cast<double>(n) / static_cast<double>(lo->first)) /
+                   std::log(static_cast<double>(hi->first) / static_cast<double>(lo->first));
+  return std::exp(std::log(lo->second) + f * (std::log(hi->second) - std::log(lo->second)));
+}
+
 struct SpeedModel {
   std::map<std::int64_t, double> ns;  // N → ns per particle-step (whole step loop, with sampling and output)
   double init_ns_per_particle = NAN;  // start-up (random packing + FIRE) per particle
+  // Measured N → speed-up on `speedup_threads` threads against one (empty: the model, thread_model.hpp).
+  std::map<std::int64_t, double> speedup;
+  int speedup_threads = 0;
   std::string source;
-  double at(std::int64_t n) const {
-    if (ns.empty()) return NAN;
-    auto hi = ns.lower_bound(n);
-    if (hi == ns.end()) return std::prev(hi)->second;
-    if (hi->first == n || hi == ns.begin()) return hi->second;
-    auto lo = std::prev(hi);
-    const double f = std::log(static_cast<double>(n) / static_cast<double>(lo->first)) /
-                     std::log(static_cast<double>(hi->first) / static_cast<double>(lo->first));
-    return std::exp(std::log(lo->second) + f * (std::log(hi->second) - std::log(lo->second)));
+  double at(std::int64_t n) const { return logLogAt(ns, n); }
+  // How fast a point of n runs on a budget of t threads: linear in t up to the measured count; a point keeps
+  // one thread where more do not pay (thread_probe.hpp), so never below 1.
+  double speedupAt(std::int64_t n, int t) const {
+    if (speedup.empty() || speedup_threads < 2) return threadSpeedup(n, t);
+    const int tt = std::clamp(t, 1, speedup_threads);
+    const double s = 1.0 + (logLogAt(speedup, n) - 1.0) * (tt - 1) / (speedup_threads - 1);
+    return std::max(1.0, s);
   }
 };
 
@@ -200,7 +214,9 @@ void calibrate(const StudySpec& spec, std::int64_t n, int threads, SpeedModel& m
   model.init_ns_per_particle = std::isfinite(model.init_ns_per_particle) ? std::max(model.init_ns_per_particle, init) : init;
 }
 
-SpeedModel buildSpeedModel(const StudySpec& spec, const std::string& dir, int threads, double given_ns) {
+// `pooled_cores` > 1 (--jobs auto): the calibration also runs on that many threads, for the speed-ups.
+SpeedModel buildSpeedModel(const StudySpec& spec, const std::string& dir, int threads, double given_ns,
+                           int pooled_cores) {
   SpeedModel m;
   if (given_ns > 0) {
     for (auto n : spec.sizes) m.ns[n] = given_ns;
@@ -252,6 +268,18 @@ SpeedModel buildSpeedModel(const StudySpec& spec, const std::string& dir, int th
     for (auto n : cal) sizes += fmt::format("{}{} ({:.0f} ns)", sizes.empty() ? "" : ", ", n, measured.ns[n]);
     src += fmt::format("{}calibration runs of this build at N = {}{}", src.empty() ? "" : "; ", sizes,
                        cal.size() < missing.size() ? " (log-log interpolation between them)" : "");
+    if (pooled_cores > 1 && threads == 1) {
+      SpeedModel many;
+      std::string gains;
+      for (auto n : cal) {
+        calibrate(spec, n, pooled_cores, many);
+        m.speedup[n] = measured.ns[n] / many.ns[n];
+        gains += fmt::format("{}{} {:.2f}x", gains.empty() ? "" : ", ", n, m.speedup[n]);
+      }
+      m.speedup_threads = pooled_cores;
+      src += fmt::format("; on {} threads against one, measured: N = {} (a point keeps one thread where more do "
+                         "not pay)", pooled_cores, gains);
+    }
   }
   if (!std::isfinite(m.init_ns_per_particle)) m.init_ns_per_particle = 4000.0 * m.at(spec.sizes.front());
   m.source = src;
@@ -519,7 +547,7 @@ int studyCommand(const StudyOptions& opts) {
 
   // ---------------------------------------------------------------------------------------------- dry run
   if (opts.dry_run) {
-    const SpeedModel speed = buildSpeedModel(spec, dir, threads, opts.speed_ns);
+    const SpeedModel speed = buildSpeedModel(spec, dir, threads, opts.speed_ns, pooled ? total : 0);
     std::printf("jamflow study %s -o %s: %zu points in %zu chains (sizes x seeds), rates high -> low\n",
                 opts.study_path.c_str(), dir.c_str(), spec.points.size(), spec.chains.size());
     std::printf("%-30s %8s %9s %8s %8s %12s %12s %8s %14s\n", "point", "N", "rate", "warmup", "strain", "steps",
@@ -550,7 +578,8 @@ int studyCommand(const StudyOptions& opts) {
     for (const ChainWork& c : chain_work) chain_cost.push_back(std::accumulate(c.seconds.begin(), c.seconds.end(), 0.0));
     // Over ranks: the groups' fixed shares of the chains, each point K times as fast as on one rank (an upper
     // bound on the speed: docs/scaling.md gives the measured efficiency).
-    const double wall = pooled             ? simulateMakespan(chain_work, total)
+    const double wall = pooled             ? simulateMakespan(chain_work, total,
+                                                                [&](std::int64_t n, int t) { return speed.speedupAt(n, t); })
                         : ranks != nullptr ? longestShare(assignChains(order, cost, groups), chain_cost) / per_group
                                            : makespan(chain_cost, jobs);
     double cpu = 0.0;
