@@ -3,6 +3,11 @@ find_package(benchmark REQUIRED)
 add_executable(jamflow_micro micro.cpp)
 target_link_libraries(jamflow_micro PRIVATE jamflow_core benchmark::benchmark jamflow_warnings)
 set_target_properties(jamflow_micro PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# A cache line's round trip between two threads (what a second thread pays per boundary record and step).
+find_package(Threads REQUIRED)
+add_executable(jamflow_core_to_core core_to_core.cpp)
+target_link_libraries(jamflow_core_to_core PRIVATE Threads::Threads jamflow_warnings)
+set_target_properties(jamflow_core_to_core PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 # The distributed step against the single process (mpirun; docs/parallel.md), where MPI is.
 if(JAMFLOW_HAVE_MPI)
   add_executable(jamflow_mpi_step mpi_step.cpp)
