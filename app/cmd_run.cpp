@@ -49,7 +49,8 @@ void registerRun(CLI::App& app, Action& action) {
   cmd->add_option("-o,--output", run->output_dir, "Run directory to create")->required();
   cmd->add_option("--set", run->overrides, "Override a key: section.key=value (repeatable)");
   cmd->add_option("--threads", run->threads,
-                  "OpenMP threads (default: OMP_NUM_THREADS, else as many cores as pay at this N: one below N ~ 1800)");
+                  "OpenMP threads (default: OMP_NUM_THREADS, else measured: the fewest that step fastest, tried now "
+                  "and every 5 minutes; over MPI ranks as many as pay at this N)");
   cmd->add_option("--from", run->from_dir,
                   "Start from the final state of another run directory, or from a LAMMPS data file (atom_style "
                   "sphere) or a GSD frame, which then define N, L and the diameters (docs/interchange.md)");

@@ -119,7 +119,7 @@ class Simulation:
         rate: shear rate γ̇ (``shear.rate``).
         seed: random seed of the initial packing (``system.seed``).
         dispersity: ``"mono"`` or ``"bi"`` (``system.dispersity``).
-        threads: OpenMP threads while stepping (default: as many as pay at this N, as the CLI chooses).
+        threads: OpenMP threads while stepping (default: as many as pay at this N under thread_model.hpp's model).
         config: a TOML config file; the other arguments override it.
         settings: any other config keys, e.g. ``{"run.dt": 0.01, "run.strain": 1.0}``
             (``jamflow run --help`` lists them).

@@ -121,7 +121,7 @@ PYBIND11_MODULE(_jamflow, m) {
     omp_set_num_threads(threads);
   }, py::arg("threads"), "OpenMP threads of this process's engine calls.");
   m.def("useful_threads", [](std::int64_t n) { return jamflow::usefulThreads(n, std::max(1, omp_get_num_procs())); },
-        py::arg("n"), "The threads `jamflow run` would use at this N on this machine (thread_model.hpp).");
+        py::arg("n"), "The threads the model says pay at this N on this machine's cores (thread_model.hpp).");
   m.def("config_keys_help", &jamflow::configKeysHelp, "Every config key with its meaning, unit and default.");
   m.def("resolved_config", [](const std::string& path, const std::vector<std::string>& overrides) {
     return makeConfig(path, overrides).toToml();

@@ -166,7 +166,7 @@ int runCommand(const RunOptions& opts) {
     if (env && std::atoi(env) > 0) {
       threads_now = std::atoi(env);
     } else if (stepper == nullptr) {
-      thread_probe.emplace(cores);
+      thread_probe.emplace(cores, cores);
     } else {
       const std::int64_t n = cfg.n;
       threads_now = usefulThreads(n, cores);
@@ -176,17 +176,22 @@ int runCommand(const RunOptions& opts) {
                      static_cast<long long>(n), threads_now, cores, 100 * kMinThreadGain);
     }
   } else if (opts.thread_budget != nullptr && stepper == nullptr) {
-    thread_probe.emplace(threads_now);
+    thread_probe.emplace(threads_now, std::max(threads_now, omp_get_num_procs()));
   }
   if (thread_probe) threads_now = thread_probe->threads();
   omp_set_num_threads(threads_now);
-  // Steps on each thread count (the summary's "threads" is the count that took the most); no allocation
-  // while stepping.
-  std::vector<std::int64_t> steps_on_threads(static_cast<std::size_t>(std::max(threads_now, omp_get_num_procs())) + 1, 0);
+  // This process's steps and stepping seconds on each thread count (the summary's "threads" is the count that
+  // took the most steps), in slots reserved here for up to kThreadSlots − 1 threads (more are booked in the
+  // last slot): no allocation while stepping.
+  constexpr int kThreadSlots = 1025;
+  std::vector<std::int64_t> steps_on_threads(
+      static_cast<std::size_t>(std::max({threads_now, omp_get_num_procs(), kThreadSlots - 1})) + 1, 0);
   std::vector<double> seconds_on_threads(steps_on_threads.size(), 0.0);
   auto slotOf = [&](int t) { return std::min(static_cast<std::size_t>(std::max(t, 0)), steps_on_threads.size() - 1); };
   int probe_choice_said = thread_probe ? thread_probe->most() : 0;
-  auto sayProbe = [&] {  // after a probe: say when it runs on fewer threads than it may, or changed its mind
+  // After a probe (every few minutes at most): say when it runs on fewer threads than it may, or changed its
+  // mind; like a progress line, the message is the loop's one output between output intervals.
+  auto sayProbe = [&] {
     const std::vector<int>& c = thread_probe->candidates();
     const std::vector<double>& s = thread_probe->lastSpeedups();
     if (quiet || thread_probe->threads() == probe_choice_said) return;

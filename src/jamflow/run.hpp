@@ -55,8 +55,8 @@ struct RunOptions {
                                        // (LAMMPS data or GSD: interchange.hpp)
   std::int64_t from_frame = -1;        // the GSD frame of a from_dir file (-1: the last)
   int threads = 0;                     // 0: measured (thread_probe.hpp; over ranks usefulThreads), said on stderr
-  // When set, the thread count follows this value, read every step (a study re-packs its cores while the
-  // point runs; results do not depend on the thread count).
+  // When set, the run may use up to this many threads, read every step (a study re-packs its cores while the
+  // point runs); within it the run's probe picks the count (thread_probe.hpp). Results do not depend on it.
   const std::atomic<int>* thread_budget = nullptr;
   bool resume = false;
   bool force = false;

@@ -1,5 +1,6 @@
-// How many threads a point of N particles can use (the engine's choice when --threads is not given, and the
-// study scheduler's, study/scheduler.hpp). Model: the step's parallel work grows with N, its per-step
+// How many threads a point of N particles can use, as a model of N alone: the study scheduler's guess where
+// to place its cores (study/scheduler.hpp), the thread count over MPI ranks and of a Python Simulation. A run
+// in one process measures instead (thread_probe.hpp). Model: the step's parallel work grows with N, its per-step
 // synchronisation (fork/join, barriers) does not, so on t threads
 //   s(N, t) = t / (1 + (t − 1) N_sync / N),   N_sync = kSyncParticles,
 // a second thread pays (s > 1) only for N > N_sync, and usefulThreads(N, C) is the largest t ≤ C whose last

@@ -7,7 +7,8 @@
 namespace jamflow {
 
 namespace {
-double median(std::vector<double> v) {
+// The median, reordering v in place (its samples are not needed after).
+double medianInPlace(std::vector<double>& v) {
   if (v.empty()) return 0.0;
   const std::size_t m = v.size() / 2;
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
@@ -15,9 +16,23 @@ double median(std::vector<double> v) {
   if (v.size() % 2 == 1) return hi;
   return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m)));
 }
+
+std::size_t candidateCount(int most) {
+  std::size_t c = 1;
+  for (int t = 1; t < most; t *= 2) ++c;
+  return c;
+}
 }  // namespace
 
-ThreadProbe::ThreadProbe(int most) { setMost(most); }
+ThreadProbe::ThreadProbe(int most, int most_ever) {
+  const std::size_t c = candidateCount(std::max(most, most_ever));
+  candidates_.reserve(c);
+  cost_.reserve(c);
+  speedups_.reserve(c);
+  times_.resize(c);
+  for (auto& t : times_) t.reserve(kRounds * kMaxSamples);
+  setMost(most);
+}
 
 void ThreadProbe::setMost(int most) {
   most_ = std::max(1, most);
@@ -29,7 +44,8 @@ void ThreadProbe::setMost(int most) {
 }
 
 void ThreadProbe::start() {
-  times_.assign(candidates_.size(), {});
+  if (times_.size() < candidates_.size()) times_.resize(candidates_.size());
+  for (auto& t : times_) t.clear();
   window_ = 0;
   window_steps_ = 0;
   window_seconds_ = 0.0;
@@ -44,7 +60,8 @@ void ThreadProbe::stepTook(double seconds) {
     return;
   }
   // The first step of a window changes the thread count and refits the work split: not counted.
-  if (window_steps_ > 0) times_[current()].push_back(seconds);
+  std::vector<double>& kept = times_[current()];
+  if (window_steps_ > 0 && kept.size() < (window_ / candidates_.size() + 1) * kMaxSamples) kept.push_back(seconds);
   ++window_steps_;
   window_seconds_ += seconds;
   if (window_steps_ > kWindowSteps && window_seconds_ >= kWindowSeconds) {
@@ -56,15 +73,15 @@ void ThreadProbe::stepTook(double seconds) {
 }
 
 void ThreadProbe::finish() {
-  std::vector<double> cost(candidates_.size());
-  for (std::size_t c = 0; c < candidates_.size(); ++c) cost[c] = median(times_[c]);
-  const double fastest = *std::min_element(cost.begin(), cost.end());
+  cost_.resize(candidates_.size());
+  for (std::size_t c = 0; c < candidates_.size(); ++c) cost_[c] = medianInPlace(times_[c]);
+  const double fastest = *std::min_element(cost_.begin(), cost_.end());
   // Candidates go up in threads: the first within kMinGain of the fastest is the fewest that pays.
   std::size_t pick = 0;
-  while (cost[pick] > (1.0 + kMinGain) * fastest) ++pick;
+  while (cost_[pick] > (1.0 + kMinGain) * fastest) ++pick;
   chosen_ = candidates_[pick];
   speedups_.resize(candidates_.size());
-  for (std::size_t c = 0; c < candidates_.size(); ++c) speedups_[c] = cost[c] > 0.0 ? cost[0] / cost[c] : 1.0;
+  for (std::size_t c = 0; c < candidates_.size(); ++c) speedups_[c] = cost_[c] > 0.0 ? cost_[0] / cost_[c] : 1.0;
   ++probes_done_;
 }
 

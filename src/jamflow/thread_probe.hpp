@@ -10,8 +10,11 @@
 //   left out), and the run keeps the fewest threads within kMinGain of the fastest cost.
 // Probes repeat after every kReprobeSeconds of stepping (the machine's speed drifts) and when the most allowed
 // changes (a study's core budget). The clock is the caller's: stepTook() is given each step's duration.
+// Storage is reserved at construction (up to kMaxSamples step times per window), so stepping allocates nothing
+// unless a budget grows beyond the counts reserved for.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -24,8 +27,10 @@ class ThreadProbe {
   static constexpr int kRounds = 2;
   static constexpr double kMinGain = 0.05;
   static constexpr double kReprobeSeconds = 300.0;
+  static constexpr std::size_t kMaxSamples = 512;  // step times kept per window (a window may be longer)
 
-  explicit ThreadProbe(int most);
+  // `most_ever`: the largest budget setMost() is expected to give (storage is reserved for its candidates).
+  explicit ThreadProbe(int most, int most_ever = 0);
   // The thread count for the next step.
   int threads() const { return probing() ? candidates_[current()] : chosen_; }
   // The step taken on threads() lasted `seconds`.
@@ -51,6 +56,7 @@ class ThreadProbe {
   int most_ = 1;
   std::vector<int> candidates_;
   std::vector<std::vector<double>> times_;  // per candidate: its windows' step times
+  std::vector<double> cost_;
   std::size_t window_ = 0;
   std::int64_t window_steps_ = 0;
   double window_seconds_ = 0.0;

@@ -9,7 +9,7 @@ Runs the same config and seed twice with --threads 1 and twice with --threads 2 
     own forces in list order, reductions in a fixed order),
   * without --threads (the measured choice, thread_probe.hpp: on 2 or more cores the run steps windows on 1
     and 2 threads and changes between them mid-run), thermo.csv is bit-identical to --threads 1, and the
-    summary's "threads" is a count it may use,
+    summary's step_seconds_by_threads shows both counts,
   * a different seed gives a different thermo.csv (the comparison is not vacuous).
 """
 
@@ -40,7 +40,7 @@ def main():
     rep.check("same seed, --threads 2 twice: identical", jfcli.compare_runs(dirs["t2a"], dirs["t2b"]))
     rep.check("same seed, --threads 1 vs 2: identical", jfcli.compare_runs(dirs["t1a"], dirs["t2a"]))
     # Long enough (4000 steps at N = 2000) for the probe's windows on 1 and 2 threads.
-    cores = os.cpu_count() or 1
+    cores = len(os.sched_getaffinity(0))  # what OpenMP's omp_get_num_procs() counts
     env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
     long_cfg = set_args(fast(system__n=2000, run__strain=7.8, output__snapshot_every=1, output__checkpoint_every=1))
     got = {}

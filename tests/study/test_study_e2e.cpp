@@ -200,6 +200,14 @@ TEST(StudyEndToEnd, DryRunAndBadInput) {
   EXPECT_NE(d.find("estimated wall time"), std::string::npos) << d;
   EXPECT_FALSE(fs::exists(tmp.path + "/S"));  // a dry run writes nothing
 
+  // Calibrated (no --speed) under --jobs auto on 2 threads: the calibration also runs on 2 threads and the
+  // estimate says what they gained.
+  ASSERT_EQ(run({bin, "study", study, "-o", tmp.path + "/S", "--dry-run", "--threads", "2"}, out), 0) << slurp(out);
+  const std::string c = slurp(out);
+  EXPECT_NE(c.find("with 2 threads"), std::string::npos) << c;
+  EXPECT_NE(c.find("on 2 threads against one, measured: N = "), std::string::npos) << c;
+  EXPECT_FALSE(fs::exists(tmp.path + "/S"));
+
   const std::string empty = tmp.path + "/empty.toml";
   std::ofstream(empty) << "[study]\nrates = []\nsizes = [500]\n";
   const std::string err = tmp.path + "/err.txt";

@@ -83,6 +83,20 @@ TEST(ThreadProbe, ProbesAgainAfterItsIntervalAndFollowsTheMachine) {
   EXPECT_EQ(probe.probesDone(), 2);
 }
 
+TEST(ThreadProbe, ABudgetChangedMidProbeStartsAgainWithinIt) {
+  ThreadProbe probe(4);
+  for (int k = 0; k < 30; ++k) probe.stepTook(1e-3);  // part of the first windows
+  ASSERT_TRUE(probe.probing());
+  probe.setMost(2);  // shrinks: the next step is within it, and the probe starts over on {1, 2}
+  EXPECT_TRUE(probe.probing());
+  EXPECT_LE(probe.threads(), 2);
+  EXPECT_EQ(probe.candidates(), (std::vector<int>{1, 2}));
+  const auto steps = stepUntilChosen(probe, [](int t) { return t == 1 ? 1e-3 : 0.5e-3; });
+  EXPECT_EQ(steps.count(4), 0u);
+  EXPECT_EQ(probe.threads(), 2);
+  EXPECT_EQ(probe.probesDone(), 1);
+}
+
 TEST(ThreadProbe, OneAllowedThreadNeverProbes) {
   ThreadProbe probe(1);
   EXPECT_FALSE(probe.probing());

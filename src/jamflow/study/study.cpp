@@ -2,6 +2,7 @@
 // concurrency and resume, analysis and figures.
 #include "jamflow/study/study.hpp"
 #include "jamflow/study/scheduler.hpp"
+#include "jamflow/thread_probe.hpp"
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -155,13 +156,15 @@ struct SpeedModel {
   int speedup_threads = 0;
   std::string source;
   double at(std::int64_t n) const { return logLogAt(ns, n); }
-  // How fast a point of n runs on a budget of t threads: linear in t up to the measured count; a point keeps
-  // one thread where more do not pay (thread_probe.hpp), so never below 1.
+  // How fast a point of n runs on a budget of t threads: within the measured sizes, linear in t up to the
+  // measured count, and 1 where more threads gain under the probe's kMinGain (the point keeps one thread,
+  // thread_probe.hpp); outside them the model.
   double speedupAt(std::int64_t n, int t) const {
-    if (speedup.empty() || speedup_threads < 2) return threadSpeedup(n, t);
+    if (speedup.empty() || speedup_threads < 2 || n < speedup.begin()->first || n > speedup.rbegin()->first)
+      return threadSpeedup(n, t);
     const int tt = std::clamp(t, 1, speedup_threads);
     const double s = 1.0 + (logLogAt(speedup, n) - 1.0) * (tt - 1) / (speedup_threads - 1);
-    return std::max(1.0, s);
+    return s < 1.0 + ThreadProbe::kMinGain ? 1.0 : s;
   }
 };
 
