@@ -181,11 +181,10 @@ int runCommand(const RunOptions& opts) {
   if (thread_probe) threads_now = thread_probe->threads();
   omp_set_num_threads(threads_now);
   // This process's steps and stepping seconds on each thread count (the summary's "threads" is the count that
-  // took the most steps), in slots reserved here for up to kThreadSlots − 1 threads (more are booked in the
-  // last slot): no allocation while stepping.
-  constexpr int kThreadSlots = 1025;
+  // took the most steps), in slots reserved here for the counts it can start with and up to 1024 (a study's
+  // budget may grow; larger counts are booked in the last slot): no allocation while stepping.
   std::vector<std::int64_t> steps_on_threads(
-      static_cast<std::size_t>(std::max({threads_now, omp_get_num_procs(), kThreadSlots - 1})) + 1, 0);
+      static_cast<std::size_t>(std::max({threads_now, omp_get_num_procs(), 1024})) + 1, 0);
   std::vector<double> seconds_on_threads(steps_on_threads.size(), 0.0);
   auto slotOf = [&](int t) { return std::min(static_cast<std::size_t>(std::max(t, 0)), steps_on_threads.size() - 1); };
   int probe_choice_said = thread_probe ? thread_probe->most() : 0;

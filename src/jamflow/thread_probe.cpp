@@ -17,16 +17,17 @@ double medianInPlace(std::vector<double>& v) {
   return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m)));
 }
 
-std::size_t candidateCount(int most) {
-  std::size_t c = 1;
-  for (int t = 1; t < most; t *= 2) ++c;
-  return c;
+// The counts a probe under `most` tries: 1, 2, 4, … below it, and `most` itself.
+void fillCandidates(int most, std::vector<int>& out) {
+  out.clear();
+  for (int t = 1; t < most; t *= 2) out.push_back(t);
+  out.push_back(most);
 }
 }  // namespace
 
 ThreadProbe::ThreadProbe(int most, int most_ever) {
-  const std::size_t c = candidateCount(std::max(most, most_ever));
-  candidates_.reserve(c);
+  fillCandidates(std::max({1, most, most_ever}), candidates_);
+  const std::size_t c = candidates_.size();
   cost_.reserve(c);
   speedups_.reserve(c);
   times_.resize(c);
@@ -36,9 +37,7 @@ ThreadProbe::ThreadProbe(int most, int most_ever) {
 
 void ThreadProbe::setMost(int most) {
   most_ = std::max(1, most);
-  candidates_.clear();
-  for (int t = 1; t < most_; t *= 2) candidates_.push_back(t);
-  candidates_.push_back(most_);
+  fillCandidates(most_, candidates_);
   chosen_ = std::min(std::max(chosen_, 1), most_);
   start();
 }
