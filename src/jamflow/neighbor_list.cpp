@@ -55,6 +55,40 @@ std::pair<int, int> NeighborList::stencilX(double x, int y_image, const LeesEdwa
           static_cast<int>(std::floor((xc + list_radius) * inv_width))};
 }
 
+std::uint32_t NeighborList::storageCell(int cx, int cy, int cz, int n) {
+  const int t = tiles(n);
+  int k = cy * t / n;  // the tile of row cy: k n / t <= cy < (k + 1) n / t
+  while ((k + 1) * n / t <= cy) ++k;
+  while (k * n / t > cy) --k;
+  const int y0 = k * n / t, height = (k + 1) * n / t - y0;
+  // n y0 rows in the tiles before, then this tile's rows z-major
+  const auto row = static_cast<std::uint32_t>(n * y0 + cz * height + (cy - y0));
+  return row * static_cast<std::uint32_t>(n) + static_cast<std::uint32_t>(cx);
+}
+
+std::uint32_t NeighborList::storageCellOf(double x, double y, double z, int n, double inv_width) {
+  const std::uint32_t raster = cellOf(x, y, z, n, inv_width);
+  const auto un = static_cast<std::uint32_t>(n);
+  return storageCell(static_cast<int>(raster % un), static_cast<int>(raster / un % un), static_cast<int>(raster / (un * un)), n);
+}
+
+void NeighborList::layOutCells() {
+  const int n = ncell_;
+  if (n == layout_n_) return;
+  layout_n_ = n;
+  const auto rows = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
+  row_first_.resize(rows);
+  row_z_.resize(rows);
+  row_y_.resize(rows);
+  for (int cz = 0; cz < n; ++cz)
+    for (int cy = 0; cy < n; ++cy) {
+      const std::uint32_t first = storageCell(0, cy, cz, n);
+      row_first_[static_cast<std::size_t>(cz * n + cy)] = first;
+      row_z_[first / static_cast<std::uint32_t>(n)] = cz;
+      row_y_[first / static_cast<std::uint32_t>(n)] = cy;
+    }
+}
+
 void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
   const double L = box.length();
   ncell_ = cellsPerSide(L, listRadius());
@@ -63,11 +97,14 @@ void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
   const std::size_t ncells = static_cast<std::size_t>(ncell_) * ncell_ * ncell_;
   cell_of_.resize(n);
   cell_start_.assign(ncells + 1, 0);
+  layOutCells();
   const double inv_w = 1.0 / cell_width_;
+  const auto nc = static_cast<std::uint32_t>(ncell_);
   noteRadii(p);
   requireFinitePositions(p);
   for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t c = cellOf(p.x[i], p.y[i], p.z[i], ncell_, inv_w);
+    const std::uint32_t raster = cellOf(p.x[i], p.y[i], p.z[i], ncell_, inv_w);
+    const std::uint32_t c = row_first_[raster / nc] + raster % nc;
     cell_of_[i] = c;
     ++cell_start_[c + 1];
   }
@@ -208,8 +245,8 @@ void NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool 
         const V xi = S::set1(p.x[i]), yi = S::set1(p.y[i]), zi = S::set1(p.z[i]);
         const std::uint32_t c = cell_of_[i];
         const std::uint32_t self = sorted ? static_cast<std::uint32_t>(i) : place[i];
-        const int cz0 = static_cast<int>(c / (nc * nc));
-        const int cy0 = static_cast<int>(c / nc) - cz0 * nc;
+        const int cz0 = row_z_[c / static_cast<std::uint32_t>(nc)];
+        const int cy0 = row_y_[c / static_cast<std::uint32_t>(nc)];
         auto scan = [&](std::uint32_t begin, std::uint32_t end) {
           for (std::uint32_t jj = begin; jj < end && m <= kMaxNeighbors; jj += S::W) {
             M live = S::firstLanes(end - jj);
@@ -232,7 +269,7 @@ void NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool 
             const auto [xlo, xhi] = stencilX(p.x[i], cy_raw >= nc ? 1 : cy_raw < 0 ? -1 : 0, box, r_list, inv_w);
             const int first = wrapIndex(xlo, nc);
             const int len = std::min(xhi - xlo + 1, nc);
-            const std::size_t row_base = static_cast<std::size_t>(cz * nc + cy) * nc;
+            const std::size_t row_base = row_first_[static_cast<std::size_t>(cz * nc + cy)];
             // Cells first .. first + len − 1 (periodic in x): one contiguous range, or two if it wraps.
             const int end1 = std::min(first + len, nc);
             scan(cell_start_[row_base + first], cell_start_[row_base + end1]);

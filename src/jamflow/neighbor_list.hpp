@@ -4,7 +4,12 @@
 // where δr^nl is the nonaffine displacement since the build (the particle's own affine drift, which grows
 // with y, does not count; neither does a boundary crossing). A pair's separation changes between builds by
 // (δr_i − δr_j) + (γ − γ_build) dy_ij e_x, with |dy_ij| ≤ r_list for listed and nearly-listed pairs.
-// At each build the particles are counting-sorted by cell (spatial sort), then each particle's neighbours
+// At each build the particles are counting-sorted by cell (spatial sort), in the storage order of the cells:
+//   y-tiles of whole rows, tile by tile; within a tile z, then y, then x (x fastest),
+//   T = 1 for n² ≤ kUntiledLayerCells (plain z-y-x order, n ≤ 39), else T = ceil(n² / kTileCells),
+//   tile k holding the rows cy ∈ [k n / T, (k + 1) n / T).
+// A particle's partners then lie within about one tile layer (n²/T cells) of it in storage order, which keeps
+// the force kernel's partner records in cache at large N (bench/RESULTS.md). Then each particle's neighbours
 // are gathered from the 27-cell stencil; for rows that wrap in y the stencil's x-range is shifted by ∓Δ
 // (the Lees–Edwards offset) per particle, so no extra rebuild is needed when the offset moves.
 // Near prefix (two-level list): each lane's entries are kept partitioned, partners closer than
@@ -23,6 +28,7 @@
 // fixed-stride rows ("ELL": count, stride, rows padded with 0), streamed row by row from this storage.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <utility>
@@ -148,6 +154,19 @@ class NeighborList {
                std::uint32_t stride, const std::function<void(std::uint32_t*, std::size_t)>& read_rows);
 
   static constexpr std::uint32_t kMaxNeighbors = 512;
+  // The storage order's tiles (see above): none while a z-layer has at most kUntiledLayerCells cells (its
+  // partner window then fits a core's L2 cache, and tile edges would only cost), else layers of at most
+  // kTileCells cells (measured at N = 80000 and 1e6, bench/RESULTS.md).
+  static constexpr int kUntiledLayerCells = 1536;
+  static constexpr int kTileCells = 768;
+  // The number of y-tiles T for n cells per side (see above).
+  static int tiles(int n) {
+    return n * n <= kUntiledLayerCells ? 1 : std::clamp((n * n + kTileCells - 1) / kTileCells, 1, n);
+  }
+  // The storage-order index of cell (cx, cy, cz) (see above); of the cell holding a position. The particles'
+  // storage order, here and on the ranks of a decomposition (their keys), is by this index.
+  static std::uint32_t storageCell(int cx, int cy, int cz, int n);
+  static std::uint32_t storageCellOf(double x, double y, double z, int n, double inv_width);
 
  private:
   void binParticles(const Particles& p, const LeesEdwardsBox& box);
@@ -165,7 +184,13 @@ class NeighborList {
   std::size_t n_ = 0;
   int ncell_ = 0;  // cells per side
   double cell_width_ = 0.0;
-  std::vector<std::uint32_t> cell_of_;     // cell index of each particle
+  std::vector<std::uint32_t> cell_of_;     // storage-order cell index of each particle
+  // The storage order of the cells (see above), n² x-rows of n cells: row_first_[cz n + cy] is the storage
+  // index of cell (0, cy, cz); row_z_ and row_y_ give the z and y of the k-th row in storage order.
+  int layout_n_ = 0;
+  std::vector<std::uint32_t> row_first_;
+  std::vector<std::int32_t> row_z_, row_y_;
+  void layOutCells();
   std::vector<std::uint32_t> cell_start_;  // CSR over cells (size ncell^3 + 1)
   std::vector<std::uint32_t> cell_items_;  // particle indices by cell
   std::vector<std::uint32_t> order_;

@@ -13,7 +13,8 @@
 //   - half-way, the checkpoint of the distributed state (gathered on rank 0) is the single process's checkpoint
 //     byte for byte, and the second half continues from it on R − 1 ranks (1 at R = 1), compared the same way.
 // Cases: starts right after the set-up and between list builds (37 steps in); every factorisation of R;
-// boundary-driven and SLLOD; mono- and bidisperse; measured, observed and unobserved steps mixed as a run mixes them.
+// boundary-driven and SLLOD; mono- and bidisperse; measured, observed and unobserved steps mixed as a run mixes them;
+// and a dilute box of 40 cells per side, whose storage order is tiled (boundary-driven, monodisperse).
 // Usage: jamflow_mpi_distributed_step_test [STEPS [every]]   (every: compare after each step)
 #include <mpi.h>
 
@@ -173,12 +174,15 @@ int main(int argc, char** argv) {
   MPI_Comm later = MPI_COMM_NULL;
   MPI_Comm_split(MPI_COMM_WORLD, mpi.rank < later_size ? 0 : MPI_UNDEFINED, mpi.rank, &later);
   const std::int64_t half = n_steps / 2;
+  // φ = 0.009 (a dilute gas in a box of 40 cells per side): the storage order's y-tiles (neighbor_list.hpp).
+  for (const double phi : {0.639, 0.009})
   for (const char* driving : {"boundary", "sllod"})
     for (const char* dispersity : {"mono", "bi"})
       for (const std::int64_t head_start : {0, 37}) {
+        if (phi < 0.1 && (std::string(driving) != "boundary" || std::string(dispersity) != "mono")) continue;
         Config cfg;
         cfg.n = 2000;
-        cfg.phi = 0.639;
+        cfg.phi = phi;
         cfg.dispersity = dispersity;
         cfg.driving = driving;
         cfg.rate = 0.1;
@@ -192,7 +196,11 @@ int main(int argc, char** argv) {
         const int cells = NeighborList::cellsPerSide(start.box().length(), start.neighborList().listRadius());
         for (const ProcessorGrid& grid : test::gridsFor(mpi.size, cells)) {
           ++cases;
-          const std::string label = std::string(driving) + " " + dispersity + " from step " +
+          if (phi < 0.1 && NeighborList::tiles(cells) < 2) {
+            std::printf("  phi %g: %d cells per side, not tiled\n", phi, cells);
+            ++failures;
+          }
+          const std::string label = std::string(driving) + " " + dispersity + " phi " + std::to_string(phi) + " from step " +
                                     std::to_string(head_start) + " grid " + grid.text();
           System whole = start;
           long case_failures = 0;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -162,6 +163,51 @@ TEST(NeighborList, BuildWithSortingPermutesConsistently) {
   // Sorted: storage order follows cells, so consecutive particles are close in z (the slowest cell index).
   const double w = L / std::floor(L / nl.listRadius());
   for (std::size_t k = 1; k < n; ++k) EXPECT_GE(std::floor(p.z[k] / w), std::floor(p.z[k - 1] / w));
+}
+
+// Large boxes (n² > kUntiledLayerCells cells per layer) store the cells in y-tiles: the list must still equal
+// brute force across the tile edges and the sheared faces, and the storage order must follow the tiles (tile,
+// then z, then y, then x), each key computed here from the positions and the documented rule.
+TEST(NeighborList, TiledStorageOrderEqualsBruteForce) {
+  EXPECT_EQ(NeighborList::tiles(39), 1);
+  EXPECT_EQ(NeighborList::tiles(40), 3);  // 1600 cells per layer, at most 768 per tile layer
+  EXPECT_EQ(NeighborList::tiles(78), 8);
+  const double L = 60.0;
+  const std::size_t n = 3000;  // dilute: brute force stays cheap in a box of 46 cells per side
+  LeesEdwardsBox box(L, 0.1);
+  Particles p = test::randomParticles(n, box, 5, false, 0.1);
+  std::mt19937_64 rng(6);
+  placeOnFaces(p, L, rng);
+  NeighborList nl(1.0, 0.3);
+  const int cells = NeighborList::cellsPerSide(L, nl.listRadius());
+  ASSERT_EQ(cells, 46);
+  const int tiles = NeighborList::tiles(cells);
+  ASSERT_EQ(tiles, 3);
+  const double w = L / cells;
+  auto key = [&](std::size_t k) {
+    const int cx = std::min(static_cast<int>(p.x[k] / w), cells - 1);
+    const int cy = std::min(static_cast<int>(p.y[k] / w), cells - 1);
+    const int cz = std::min(static_cast<int>(p.z[k] / w), cells - 1);
+    int tile = 0;
+    while (cy >= (tile + 1) * cells / tiles) ++tile;
+    return std::array<int, 4>{tile, cz, cy, cx};
+  };
+  for (double strain : {0.0, 0.37, 0.5 + 1e-12, 0.93}) {
+    box.setStrain(strain);
+    nl.build(p, box);
+    std::size_t pairs = 0, crossing = 0;
+    ASSERT_EQ(compareWithBruteForce(nl, p, box, &pairs, &crossing), "") << "strain " << strain;
+    EXPECT_GT(pairs, 100u);
+    EXPECT_GT(crossing, 0u) << "pairs across the sheared y faces";
+    std::size_t tile_edges = 0;
+    for (std::size_t k = 1; k < n; ++k) {
+      ASSERT_LE(key(k - 1), key(k)) << "particle " << k << " at strain " << strain;
+      if (key(k - 1)[0] != key(k)[0]) ++tile_edges;
+    }
+    EXPECT_EQ(tile_edges, 2u);
+    nl.buildWithoutSorting(p, box);
+    ASSERT_EQ(compareWithBruteForce(nl, p, box, &pairs, &crossing), "") << "unsorted, strain " << strain;
+  }
 }
 
 // A copy is a list of its own: re-partitioning it leaves the original's rows alone, and it stays valid after

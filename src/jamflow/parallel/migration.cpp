@@ -43,7 +43,7 @@ void migrate(MPI_Comm comm, const Decomposition& decomposition, const LeesEdward
   std::vector<std::uint64_t> old_key(incoming);
   for (std::size_t k = 0; k < incoming; ++k) {
     const double* r = recv.data() + k * kRecord;
-    cell[k] = NeighborList::cellOf(r[0], r[1], r[2], n, inv_width);
+    cell[k] = NeighborList::storageCellOf(r[0], r[1], r[2], n, inv_width);
     old_key[k] = recordKey(r);
   }
   std::vector<std::uint32_t> order(incoming);

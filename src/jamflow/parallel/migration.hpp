@@ -1,7 +1,7 @@
 // Migration at a list build, over MPI: every particle goes to the rank that owns its new cell, and gets its new
 // key, its place in the global storage order (docs/parallel.md, item 1).
 //   The single-process build sorts the particles by cell, stably (a counting sort of the old storage order):
-//     new order = sort by (cell, old place).
+//     new order = sort by (cell, old place), cells in their storage order (NeighborList::storageCell).
 //   Here each rank receives the particles of its cells (all of each cell: a cell has one owner), sorts them by
 //   (cell, old key) and numbers them key = cell · 2^32 + rank within the cell. The keys are not dense, but
 //   they order the particles exactly as the single process stores them, whatever R is.
