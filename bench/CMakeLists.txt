@@ -8,6 +8,11 @@ find_package(Threads REQUIRED)
 add_executable(jamflow_core_to_core core_to_core.cpp)
 target_link_libraries(jamflow_core_to_core PRIVATE Threads::Threads jamflow_warnings)
 set_target_properties(jamflow_core_to_core PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# Records written by one thread and read by another: the step's passes in miniature, partners shared or not.
+find_package(OpenMP REQUIRED)
+add_executable(jamflow_boundary_records boundary_records.cpp)
+target_link_libraries(jamflow_boundary_records PRIVATE OpenMP::OpenMP_CXX jamflow_warnings)
+set_target_properties(jamflow_boundary_records PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 # The distributed step against the single process (mpirun; docs/parallel.md), where MPI is.
 if(JAMFLOW_HAVE_MPI)
   add_executable(jamflow_mpi_step mpi_step.cpp)
