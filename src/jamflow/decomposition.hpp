@@ -36,7 +36,8 @@ class Decomposition {
 
   const ProcessorGrid& grid() const { return grid_; }
   int cellsPerSide() const { return n_; }
-  // Cell (cx, cy, cz), 0 ≤ c < n, has linear index (cz n + cy) n + cx, as in the neighbour list.
+  // Cell (cx, cy, cz), 0 ≤ c < n, has linear index (cz n + cy) n + cx, as NeighborList::cellOf gives it (the
+  // list's storage order of the cells may differ: NeighborList::storageCell).
   int rankOfCell(int cx, int cy, int cz) const;
   int rankOfCell(std::uint32_t cell) const;
   // The rank's own cells along axis d: [first, end).

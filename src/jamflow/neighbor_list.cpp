@@ -57,9 +57,9 @@ std::pair<int, int> NeighborList::stencilX(double x, int y_image, const LeesEdwa
 
 std::uint32_t NeighborList::storageCell(int cx, int cy, int cz, int n) {
   const int t = tiles(n);
-  int k = cy * t / n;  // the tile of row cy: k n / t <= cy < (k + 1) n / t
+  // The tile of row cy: k n / t <= cy < (k + 1) n / t. The guess floor(cy t / n) is never too high.
+  int k = cy * t / n;
   while ((k + 1) * n / t <= cy) ++k;
-  while (k * n / t > cy) --k;
   const int y0 = k * n / t, height = (k + 1) * n / t - y0;
   // n y0 rows in the tiles before, then this tile's rows z-major
   const auto row = static_cast<std::uint32_t>(n * y0 + cz * height + (cy - y0));
@@ -74,12 +74,12 @@ std::uint32_t NeighborList::storageCellOf(double x, double y, double z, int n, d
 
 void NeighborList::layOutCells() {
   const int n = ncell_;
-  if (n == layout_n_) return;
-  layout_n_ = n;
   const auto rows = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
+  if (n == layout_n_ && row_first_.size() == rows) return;
   row_first_.resize(rows);
   row_z_.resize(rows);
   row_y_.resize(rows);
+  layout_n_ = n;
   for (int cz = 0; cz < n; ++cz)
     for (int cy = 0; cy < n; ++cy) {
       const std::uint32_t first = storageCell(0, cy, cz, n);

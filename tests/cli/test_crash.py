@@ -160,12 +160,12 @@ def interrupt(jf, work, args, rep, sig):
     for round_ in range(2):
         mode = ["run", "-o", got] + (["--resume"] if round_ else [])
         ck = os.path.join(got, "checkpoint.bin")
-        before = os.stat(ck).st_mtime_ns if os.path.exists(ck) else None
+        before = stat_key(ck)
         # Not --quiet: the notice is part of the contract.
         p = jf.start(*mode, *set_args(SIGNAL_CFG), "--threads", threads)
-        # Wait for a new periodic checkpoint: the step loop (and its signal handler) is running.
-        jfcli.wait_for(lambda: (os.path.exists(ck) and os.stat(ck).st_mtime_ns != before) or p.poll() is not None,
-                       timeout=120)
+        # Wait for a new periodic checkpoint: the step loop (and its signal handler) is running. (stat_key: the
+        # file can vanish between two looks while the run rotates it into checkpoint.prev.bin.)
+        jfcli.wait_for(lambda: stat_key(ck) not in (None, before) or p.poll() is not None, timeout=120)
         time.sleep(0.05 * (round_ + 1))
         if p.poll() is not None:
             problems.append(f"round {round_}: run ended before the signal ({jfcli.signal_name(p.returncode)})")

@@ -2,7 +2,8 @@
 // over the ranks by cell, then several rounds of "move, build" follow. In one process that is NeighborList::build
 // (a stable counting sort by cell of the old storage order); over ranks it is parallel::migrate. After every
 // build the particles gathered in key order must be the single process's storage, particle for particle, with
-// every array bit for bit. Grids: the chosen one for R and every other factorisation of R.
+// every array bit for bit. Grids: the chosen one for R and every other factorisation of R. Two boxes: a dense one
+// (10 cells per side) and a dilute one of 41 cells per side, whose cells are stored in y-tiles.
 #include <mpi.h>
 
 #include <bit>
@@ -40,7 +41,10 @@ int main(int argc, char** argv) {
   const int rank = mpi.rank, size = mpi.size;
   const std::size_t n_particles = 3000;
   const int rounds = 4;
-  const double L = test::boxLengthFor(n_particles, 0.64, false);
+  long mismatches = 0, cases = 0;
+  // φ = 0.01 (a dilute box of 41 cells per side): the storage order's y-tiles (NeighborList::storageCell).
+  for (const double phi : {0.64, 0.01}) {
+  const double L = test::boxLengthFor(n_particles, phi, false);
   LeesEdwardsBox box(L, 0.1);
   box.setStrain(0.3);
   const Particles start = test::randomParticles(n_particles, box, 21, false, 0.05);
@@ -56,7 +60,10 @@ int main(int argc, char** argv) {
     }
   }
   const int n = NeighborList::cellsPerSide(L, 1.3);
-  long mismatches = 0, cases = 0;
+  if (phi < 0.1 && NeighborList::tiles(n) < 2) {
+    if (rank == 0) std::printf("FAIL phi %g: %d cells per side, not tiled\n", phi, n);
+    ++mismatches;
+  }
   for (const ProcessorGrid& grid : test::gridsFor(size, n)) {
     const Decomposition d(grid, n);
     // Start: rank 0 holds everything, in storage (= key) order; the first migration spreads it.
@@ -114,6 +121,7 @@ int main(int argc, char** argv) {
       ++cases;
       moveAll(own, b, L);
     }
+  }
   }
   if (rank == 0)
     std::printf("migration: %d rank(s), %ld builds (grids x %d rounds, N = %zu): %ld mismatches against the single "
