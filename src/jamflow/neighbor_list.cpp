@@ -98,7 +98,7 @@ void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
   cell_of_.resize(n);
   cell_start_.assign(ncells + 1, 0);
   layOutCells();
-  const double inv_w = 1.0 / cell_width_;
+  const double inv_w = inverseCellWidth(box.length(), ncell_);
   const auto nc = static_cast<std::uint32_t>(ncell_);
   noteRadii(p);
   requireFinitePositions(p);
@@ -204,7 +204,7 @@ void NeighborList::fillList(const Particles& p, const LeesEdwardsBox& box, bool 
   const std::uint32_t* items = cell_items_.data();  // padded by a vector: compressIndices reads W entries
   const V r_list_sq = S::set1(listRadius() * listRadius()), zero = S::zero();
   const double r_list = listRadius();
-  const double inv_w = 1.0 / cell_width_;
+  const double inv_w = inverseCellWidth(box.length(), ncell_);
   const int nc = ncell_;
   std::uint32_t most = 0;
   const double mean_neighbors =

@@ -51,6 +51,9 @@ class NeighborList {
   static int cellsPerSide(double box_length, double list_radius);
   // The cell of a position in [0, L)^3 (index (cz n + cy) n + cx; the last layer also takes x = L exactly).
   static std::uint32_t cellOf(double x, double y, double z, int n, double inv_width);
+  // The inv_width of a build's binning, 1 / (L / n): whoever bins as the list does (the ranks of a decomposition)
+  // must use these bits (n / L can differ in the last one and put a particle on a cell edge in the other cell).
+  static double inverseCellWidth(double box_length, int n) { return 1.0 / (box_length / n); }
   // The x-range of stencil cells [first, last] (unwrapped: may lie outside [0, n)) that holds every partner
   // within list_radius of a particle at x, in the cell row y_image boxes up (−1, 0 or 1: the Lees–Edwards
   // image there is shifted by ∓Δ). The list fill and the domain decomposition's halo both use it.

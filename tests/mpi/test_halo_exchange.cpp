@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
         std::vector<std::uint64_t> keys;  // the place in the whole system's storage order
         std::vector<std::size_t> mine;
         for (std::size_t i = 0; i < n_particles; ++i)
-          if (d.rankOfCell(NeighborList::cellOf(whole.x[i], whole.y[i], whole.z[i], n, n / L)) == rank) mine.push_back(i);
+          if (d.rankOfCell(NeighborList::cellOf(whole.x[i], whole.y[i], whole.z[i], n, NeighborList::inverseCellWidth(L, n))) == rank) mine.push_back(i);
         own = test::subset(whole, mine);
         keys.assign(mine.begin(), mine.end());
         parallel::HaloExchange halo(MPI_COMM_WORLD, d);

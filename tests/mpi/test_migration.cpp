@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
       parallel::migrate(MPI_COMM_WORLD, d, box, own, keys);
       long bad = 0;
       for (std::size_t i = 0; i < own.size(); ++i)
-        if (d.rankOfCell(NeighborList::cellOf(own.x[i], own.y[i], own.z[i], n, n / L)) != rank) ++bad;
+        if (d.rankOfCell(NeighborList::cellOf(own.x[i], own.y[i], own.z[i], n, NeighborList::inverseCellWidth(L, n))) != rank) ++bad;
       // Gather (key, id, x, dx_na) to rank 0 and put them in key order.
       const int mine = static_cast<int>(own.size());
       std::vector<int> counts(static_cast<std::size_t>(size)), displs(static_cast<std::size_t>(size), 0);

@@ -201,7 +201,7 @@ TEST(Decomposition, OwnRowsAndForcesOfEachRankEqualTheWholeSystems) {
     NeighborList whole(1.0, 0.3);
     whole.buildWithoutSorting(p, box);
     const int n = NeighborList::cellsPerSide(L, whole.listRadius());
-    const double inv_width = n / L;
+    const double inv_width = NeighborList::inverseCellWidth(L, n);
     const std::vector<std::uint32_t> cell = cellsOf(p, n, inv_width);
     const LeesEdwardsBox build_box = box;
     // Later: the offset has moved and every particle by up to a tenth of the skin (no rebuild due).

@@ -43,7 +43,7 @@ DistributedSystem::DistributedSystem(MPI_Comm comm, const System& whole, const P
   // partners its own rows list: any split works while the rows are fixed. The keys are the places in the whole
   // system's storage, which orders them as parallel::migrate's keys do.
   const int n = decomposition_.cellsPerSide();
-  const double inv_width = n / whole.box().length();
+  const double inv_width = NeighborList::inverseCellWidth(whole.box().length(), n);
   std::vector<int> owner(n_all);
   for (std::size_t i = 0; i < n_all; ++i)
     owner[i] = decomposition_.rankOfCell(NeighborList::cellOf(all.x[i], all.y[i], all.z[i], n, inv_width));

@@ -25,7 +25,7 @@ void HaloExchange::build(const Particles& own, const std::vector<std::uint64_t>&
                          double list_radius, Particles& local, std::vector<std::uint64_t>& local_keys,
                          std::vector<char>& is_own) {
   const int n = decomposition_.cellsPerSide();
-  const double inv_width = n / box.length();
+  const double inv_width = NeighborList::inverseCellWidth(box.length(), n);
   const std::size_t n_own = own.size();
   std::vector<std::uint32_t> cell(n_own);
   for (std::size_t i = 0; i < n_own; ++i) cell[i] = NeighborList::cellOf(own.x[i], own.y[i], own.z[i], n, inv_width);

@@ -20,7 +20,7 @@ void migrate(MPI_Comm comm, const Decomposition& decomposition, const LeesEdward
   MPI_Comm_size(comm, &size);
   const auto usize = static_cast<std::size_t>(size);
   const int n = decomposition.cellsPerSide();
-  const double inv_width = n / box.length();
+  const double inv_width = NeighborList::inverseCellWidth(box.length(), n);
   const std::size_t count = own.size();
   std::vector<int> destination(count);
   std::vector<int> send_counts(usize, 0), recv_counts;
