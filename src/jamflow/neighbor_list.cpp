@@ -75,11 +75,10 @@ std::uint32_t NeighborList::storageCellOf(double x, double y, double z, int n, d
 void NeighborList::layOutCells() {
   const int n = ncell_;
   const auto rows = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
-  if (n == layout_n_ && row_first_.size() == rows) return;
+  if (row_first_.size() == rows) return;  // laid out for this n already (n² determines n)
   row_first_.resize(rows);
   row_z_.resize(rows);
   row_y_.resize(rows);
-  layout_n_ = n;
   for (int cz = 0; cz < n; ++cz)
     for (int cy = 0; cy < n; ++cy) {
       const std::uint32_t first = storageCell(0, cy, cz, n);
@@ -92,13 +91,12 @@ void NeighborList::layOutCells() {
 void NeighborList::binParticles(const Particles& p, const LeesEdwardsBox& box) {
   const double L = box.length();
   ncell_ = cellsPerSide(L, listRadius());
-  cell_width_ = L / ncell_;
   const std::size_t n = p.size();
   const std::size_t ncells = static_cast<std::size_t>(ncell_) * ncell_ * ncell_;
   cell_of_.resize(n);
   cell_start_.assign(ncells + 1, 0);
   layOutCells();
-  const double inv_w = inverseCellWidth(box.length(), ncell_);
+  const double inv_w = inverseCellWidth(L, ncell_);
   const auto nc = static_cast<std::uint32_t>(ncell_);
   noteRadii(p);
   requireFinitePositions(p);

@@ -186,11 +186,9 @@ class NeighborList {
   std::uint64_t builds_ = 0;
   std::size_t n_ = 0;
   int ncell_ = 0;  // cells per side
-  double cell_width_ = 0.0;
   std::vector<std::uint32_t> cell_of_;     // storage-order cell index of each particle
   // The storage order of the cells (see above), n² x-rows of n cells: row_first_[cz n + cy] is the storage
   // index of cell (0, cy, cz); row_z_ and row_y_ give the z and y of the k-th row in storage order.
-  int layout_n_ = 0;
   std::vector<std::uint32_t> row_first_;
   std::vector<std::int32_t> row_z_, row_y_;
   void layOutCells();

@@ -176,72 +176,72 @@ int main(int argc, char** argv) {
   const std::int64_t half = n_steps / 2;
   // φ = 0.009 (a dilute gas in a box of 40 cells per side): the storage order's y-tiles (neighbor_list.hpp).
   for (const double phi : {0.639, 0.009})
-  for (const char* driving : {"boundary", "sllod"})
-    for (const char* dispersity : {"mono", "bi"})
-      for (const std::int64_t head_start : {0, 37}) {
-        if (phi < 0.1 && (std::string(driving) != "boundary" || std::string(dispersity) != "mono")) continue;
-        Config cfg;
-        cfg.n = 2000;
-        cfg.phi = phi;
-        cfg.dispersity = dispersity;
-        cfg.driving = driving;
-        cfg.rate = 0.1;
-        cfg.dt = 0.02;
-        System start(cfg);
-        start.initialiseRandom(11, true);
-        // A start between list builds too (the whole system stepped on its own first), as a checkpoint holds it.
-        for (std::int64_t s = 0; s < head_start; ++s) start.step(s % 5 == 0, s % 3 == 0);
-        start.settle();
-        const std::size_t builds_before = start.neighborList().builds();
-        const int cells = NeighborList::cellsPerSide(start.box().length(), start.neighborList().listRadius());
-        for (const ProcessorGrid& grid : test::gridsFor(mpi.size, cells)) {
-          ++cases;
+    for (const char* driving : {"boundary", "sllod"})
+      for (const char* dispersity : {"mono", "bi"})
+        for (const std::int64_t head_start : {0, 37}) {
+          if (phi < 0.1 && (std::string(driving) != "boundary" || std::string(dispersity) != "mono")) continue;
+          Config cfg;
+          cfg.n = 2000;
+          cfg.phi = phi;
+          cfg.dispersity = dispersity;
+          cfg.driving = driving;
+          cfg.rate = 0.1;
+          cfg.dt = 0.02;
+          System start(cfg);
+          start.initialiseRandom(11, true);
+          // A start between list builds too (the whole system stepped on its own first), as a checkpoint holds it.
+          for (std::int64_t s = 0; s < head_start; ++s) start.step(s % 5 == 0, s % 3 == 0);
+          start.settle();
+          const std::size_t builds_before = start.neighborList().builds();
+          const int cells = NeighborList::cellsPerSide(start.box().length(), start.neighborList().listRadius());
           if (phi < 0.1 && NeighborList::tiles(cells) < 2) {
-            std::printf("  phi %g: %d cells per side, not tiled\n", phi, cells);
+            if (mpi.rank == 0) std::printf("  phi %g: %d cells per side, not tiled\n", phi, cells);
             ++failures;
           }
-          const std::string label = std::string(driving) + " " + dispersity + " phi " + std::to_string(phi) + " from step " +
-                                    std::to_string(head_start) + " grid " + grid.text();
-          System whole = start;
-          long case_failures = 0;
-          std::string checkpoint;
-          RunState run;
-          run.config_toml = cfg.toToml();
-          {
-            parallel::DistributedSystem parts(MPI_COMM_WORLD, start, grid);
-            case_failures += runPhase(whole, parts, MPI_COMM_WORLD, 0, half, label);
-            // The checkpoint of the distributed run is the single process's, byte for byte.
-            System gathered = start;
-            parts.gatherInto(gathered);
-            if (mpi.rank == 0) {
-              checkpoint = serializeCheckpoint(gathered, run);
-              if (checkpoint != serializeCheckpoint(whole, run)) {
-                std::printf("  %s step %lld: the checkpoints differ\n", label.c_str(), static_cast<long long>(half));
-                ++case_failures;
+          for (const ProcessorGrid& grid : test::gridsFor(mpi.size, cells)) {
+            ++cases;
+            const std::string label = std::string(driving) + " " + dispersity + " phi " + std::to_string(phi) +
+                                      " from step " + std::to_string(head_start) + " grid " + grid.text();
+            System whole = start;
+            long case_failures = 0;
+            std::string checkpoint;
+            RunState run;
+            run.config_toml = cfg.toToml();
+            {
+              parallel::DistributedSystem parts(MPI_COMM_WORLD, start, grid);
+              case_failures += runPhase(whole, parts, MPI_COMM_WORLD, 0, half, label);
+              // The checkpoint of the distributed run is the single process's, byte for byte.
+              System gathered = start;
+              parts.gatherInto(gathered);
+              if (mpi.rank == 0) {
+                checkpoint = serializeCheckpoint(gathered, run);
+                if (checkpoint != serializeCheckpoint(whole, run)) {
+                  std::printf("  %s step %lld: the checkpoints differ\n", label.c_str(), static_cast<long long>(half));
+                  ++case_failures;
+                }
               }
             }
+            if (later != MPI_COMM_NULL) {
+              unsigned long long bytes = checkpoint.size();
+              MPI_Bcast(&bytes, 1, MPI_UNSIGNED_LONG_LONG, 0, later);
+              checkpoint.resize(bytes);
+              MPI_Bcast(checkpoint.data(), static_cast<int>(bytes), MPI_CHAR, 0, later);
+              System resumed(cfg);
+              RunState ignored;
+              deserializeCheckpoint(checkpoint, "checkpoint", resumed, ignored);
+              parallel::DistributedSystem parts(later, resumed, chooseProcessorGrid(later_size, cells));
+              case_failures += runPhase(whole, parts, later, half, n_steps, label + " resumed on " +
+                                        std::to_string(later_size) + " rank(s)");
+            }
+            if (mpi.rank == 0) {
+              const Particles& p = whole.particles();
+              for (std::size_t i = 0; i < p.size(); ++i) crossings += std::abs(p.iy[i]);
+              builds += static_cast<std::int64_t>(whole.neighborList().builds() - builds_before);
+            }
+            MPI_Allreduce(MPI_IN_PLACE, &case_failures, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
+            failures += case_failures;
           }
-          if (later != MPI_COMM_NULL) {
-            unsigned long long bytes = checkpoint.size();
-            MPI_Bcast(&bytes, 1, MPI_UNSIGNED_LONG_LONG, 0, later);
-            checkpoint.resize(bytes);
-            MPI_Bcast(checkpoint.data(), static_cast<int>(bytes), MPI_CHAR, 0, later);
-            System resumed(cfg);
-            RunState ignored;
-            deserializeCheckpoint(checkpoint, "checkpoint", resumed, ignored);
-            parallel::DistributedSystem parts(later, resumed, chooseProcessorGrid(later_size, cells));
-            case_failures += runPhase(whole, parts, later, half, n_steps, label + " resumed on " +
-                                      std::to_string(later_size) + " rank(s)");
-          }
-          if (mpi.rank == 0) {
-            const Particles& p = whole.particles();
-            for (std::size_t i = 0; i < p.size(); ++i) crossings += std::abs(p.iy[i]);
-            builds += static_cast<std::int64_t>(whole.neighborList().builds() - builds_before);
-          }
-          MPI_Allreduce(MPI_IN_PLACE, &case_failures, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
-          failures += case_failures;
         }
-      }
   if (later != MPI_COMM_NULL) MPI_Comm_free(&later);
   if (mpi.rank == 0)
     std::printf("distributed step: %d rank(s), %ld cases, %ld state comparisons, %ld failures; %lld list builds, "
