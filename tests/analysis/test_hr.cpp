@@ -277,13 +277,6 @@ TEST(Heterogeneity, AccumulatorAveragesSnapshotsWithErrors) {
     EXPECT_NEAR(t.pair_count[b + 1], den / 4, 1e-9);
     EXPECT_TRUE(std::isfinite(t.H_err[b + 1]));
   }
-  // The accumulator's ξ is the estimator on its averaged table (this cos field has no OZ tail, so either may
-  // be NaN, but both agree); the known-answer tests of ξ are in test_xi_estimators.cpp.
-  const double direct = xiFromH(acc.table(), 1.0).xi;
-  EXPECT_EQ(std::isfinite(acc.xi().mean), std::isfinite(direct));
-  if (std::isfinite(direct)) {
-    EXPECT_DOUBLE_EQ(acc.xi().mean, direct);
-  }
   // Round trip through the state format.
   StateWriter w;
   acc.save(w);
@@ -292,6 +285,54 @@ TEST(Heterogeneity, AccumulatorAveragesSnapshotsWithErrors) {
   back.load(r);
   EXPECT_TRUE(r.done());
   EXPECT_EQ(back.csv(), acc.csv());
+}
+
+// The accumulator's ξ on snapshots whose H(r) is a prescribed Ornstein–Zernike tail A_s e^{−r/ξ}/r plus the
+// finite-N offset that δm's zero sum imposes, c0_s = −S_s/N with S_s = [Σ δm² + 2 Σ_pairs A_s e^{−r/ξ}/r]/N
+// (the model fitCorrelationTail assumes; amplitudes differ by snapshot, so the jackknife has a spread): its
+// value is the tail fit of the averaged table, and that fit finds ξ and c0. (The estimators' own tests on
+// random fields with prescribed lengths are in test_xi_estimators.cpp.)
+TEST(HrAccumulator, XiIsTheTailFitOfTheAveragedTable) {
+  const double xi = 2.0, bin = 0.05, half_box = 10.0;
+  const auto bins = static_cast<std::size_t>(half_box / bin);
+  const std::size_t n = 4000;
+  HrAccumulator acc(bin, 1.0);
+  double offsets = 0;
+  for (int s = 0; s < 8; ++s) {
+    PairHistogram h;
+    h.bin = bin;
+    h.particles = n;
+    h.exact_bins = bins;
+    h.num.assign(bins, 0.0);
+    h.den.assign(bins, 0.0);
+    h.self_num = 0.2 * static_cast<double>(n);
+    const double amplitude = 0.3 * (1.0 + 0.05 * (s % 3));
+    double summed = h.self_num;  // N S_s
+    for (std::size_t b = 0; b < bins; ++b) {
+      const double r = (static_cast<double>(b) + 0.5) * bin;
+      if (r < 0.9) continue;  // no pairs inside contact
+      h.den[b] = 4.0 * M_PI * r * r * bin * 0.6 * static_cast<double>(n) / 2.0;
+      summed += 2.0 * amplitude * std::exp(-r / xi) / r * h.den[b];
+    }
+    const double c0 = -(summed / static_cast<double>(n)) / static_cast<double>(n);
+    offsets += c0 / 8.0;
+    for (std::size_t b = 0; b < bins; ++b) {
+      const double r = (static_cast<double>(b) + 0.5) * bin;
+      if (h.den[b] > 0) h.num[b] = (amplitude * std::exp(-r / xi) / r + c0) * h.den[b];
+    }
+    acc.add(h);
+  }
+  const HrTable t = acc.table();
+  const TailFit fit = fitCorrelationTail(t, 2.0, 2.0 * t.r.back());
+  ASSERT_TRUE(fit.ok);
+  const ValueError e = acc.xi();
+  EXPECT_DOUBLE_EQ(e.mean, fit.xi);
+  EXPECT_NEAR(e.mean, xi, 0.005 * xi);  // shells average e^{−r/ξ}/r over their width: a small bias (0.1 %)
+  EXPECT_NEAR(fit.offset, offsets, 0.01 * std::abs(offsets));
+  // Every snapshot has the same ξ: leaving blocks out changes only the amplitude, so the error is small.
+  EXPECT_TRUE(std::isfinite(e.err));
+  EXPECT_LT(e.err, 0.01 * xi);
+  EXPECT_DOUBLE_EQ(acc.tail().amplitude.mean, fit.amplitude);
 }
 
 TEST(Picture, PngRoundTripsThroughZlib) {

@@ -105,11 +105,16 @@ TailFit fitCorrelationTail(const HrTable& t, double r_lo, double box_length) {
     f = tailOnce(coarseShells(shifted, r_lo), r_hi);
     if (!f.ok) break;
     f.offset = c0;
+    // c0 = −[H(0) N + 2 Σ_{r<R} (H − c0) n_pairs] / N², solved for c0 (iterating it instead converges only as
+    // q^pass with q = 2 Σ_{r<R} n_pairs / N², about 0.5 for R = L/2, and left c0 several per cent short).
     const double R = std::min(0.5 * box_length, f.r_hi + 4 * f.xi);
-    double s0 = t.H[0] * n;
+    double s0 = t.H[0] * n, pairs = 0;
     for (std::size_t k = 1; k < t.size(); ++k)
-      if (t.r[k] < R && t.pair_count[k] > 0 && std::isfinite(t.H[k])) s0 += 2 * (t.H[k] - c0) * t.pair_count[k];
-    c0 = -(s0 / n) / n;
+      if (t.r[k] < R && t.pair_count[k] > 0 && std::isfinite(t.H[k])) {
+        s0 += 2 * t.H[k] * t.pair_count[k];
+        pairs += 2 * t.pair_count[k];
+      }
+    c0 = -s0 / (n * n - pairs);
     r_hi = std::min(box_length / 3.0, r_lo + kTailWindow * f.xi);
   }
   return f;
