@@ -91,9 +91,10 @@ TailFit tailOnce(const Shells& s, double r_hi) {
 
 TailFit fitCorrelationTail(const HrTable& t, double r_lo, double box_length) {
   // δm_i = m_i − ⟨m⟩ in each snapshot forces Σ_{i≠j} δm_i δm_j = −Σ δm_i²: beyond the correlation, H sits at
-  // c0 ≈ −S_m(0)/N, with S_m(0) = [Σ δm_i² + 2 Σ_{i<j, r<R} δm_i δm_j]/N the correlation summed out to R
-  // (the end of the fitted tail plus 4ξ). The fit is done on H − c0 over r ≤ min(L/3, r_lo + kTailWindow ξ)
-  // (beyond L/3 the periodic images of a long correlation flatten H), and c0 and the window re-estimated.
+  // c0 ≈ −S_m(0)/N, with S_m(0) = [Σ δm_i² + 2 Σ_{i<j, r<R} (δm_i δm_j − c0)]/N the correlation (H − c0)
+  // summed out to R (the end of the fitted tail plus 4ξ). The fit is done on H − c0 over
+  // r ≤ min(L/3, r_lo + kTailWindow ξ) (beyond L/3 the periodic images of a long correlation flatten H), then
+  // c0 and the window are re-estimated from it.
   constexpr double kTailWindow = 6.0;
   TailFit f;
   if (t.size() < 2 || !(t.pair_count[0] > 0) || !std::isfinite(t.H[0])) return f;
@@ -106,7 +107,8 @@ TailFit fitCorrelationTail(const HrTable& t, double r_lo, double box_length) {
     if (!f.ok) break;
     f.offset = c0;
     // c0 = −[H(0) N + 2 Σ_{r<R} (H − c0) n_pairs] / N², solved for c0 (iterating it instead converges only as
-    // q^pass with q = 2 Σ_{r<R} n_pairs / N², about 0.5 for R = L/2, and left c0 several per cent short).
+    // q^k after k updates, q = 2 Σ_{r<R} n_pairs / N² ≈ 0.5 for R = L/2: the last fit used c0 after four
+    // updates, 6–7 % short).
     const double R = std::min(0.5 * box_length, f.r_hi + 4 * f.xi);
     double s0 = t.H[0] * n, pairs = 0;
     for (std::size_t k = 1; k < t.size(); ++k)
