@@ -288,8 +288,8 @@ inline constexpr unsigned kKernelLanes = Lanes::W;
 // A value on the lanes of S with arithmetic operators, so that formulas (a contact law, the kernel's
 // geometry) read as the physics, f = k*h - zeta*vn, and are the same text for double (the reference path,
 // the measures) and for W pairs at once. A double operand is broadcast to every lane. Each operator is the
-// single operation of S, so a formula gives the bits of the same S:: calls in the same order. Neither is
-// safe from the compiler: GCC contracts a·b + c into one rounding (-ffp-contract=fast, its default for C++)
+// single operation of S, so a formula gives the bits of the same S:: calls in the same order. Both are
+// subject to the compiler: GCC contracts a·b + c into one rounding (-ffp-contract=fast, its default for C++)
 // where it sees fit, and the same source can contract differently in another inlining context
 // (docs/parallel.md); tests that compare two code paths bit for bit catch that.
 template <class S>

@@ -61,6 +61,7 @@ int main(int argc, char** argv) {
       computeForces(whole_later, test::velocities(whole_later), whole_list, later_box, law, false);
 
       const int n = NeighborList::cellsPerSide(L, whole_list.listRadius());
+      const double inv_width = NeighborList::inverseCellWidth(L, n);
       for (const ProcessorGrid& grid : test::gridsFor(size, n)) {
         const Decomposition d(grid, n);
         // This rank's own particles.
@@ -68,7 +69,7 @@ int main(int argc, char** argv) {
         std::vector<std::uint64_t> keys;  // the place in the whole system's storage order
         std::vector<std::size_t> mine;
         for (std::size_t i = 0; i < n_particles; ++i)
-          if (d.rankOfCell(NeighborList::cellOf(whole.x[i], whole.y[i], whole.z[i], n, NeighborList::inverseCellWidth(L, n))) == rank) mine.push_back(i);
+          if (d.rankOfCell(NeighborList::cellOf(whole.x[i], whole.y[i], whole.z[i], n, inv_width)) == rank) mine.push_back(i);
         own = test::subset(whole, mine);
         keys.assign(mine.begin(), mine.end());
         parallel::HaloExchange halo(MPI_COMM_WORLD, d);

@@ -77,8 +77,9 @@ int main(int argc, char** argv) {
       for (int b = 0; b < rounds; ++b) {
         parallel::migrate(MPI_COMM_WORLD, d, box, own, keys);
         long bad = 0;
+        const double inv_width = NeighborList::inverseCellWidth(L, n);
         for (std::size_t i = 0; i < own.size(); ++i)
-          if (d.rankOfCell(NeighborList::cellOf(own.x[i], own.y[i], own.z[i], n, NeighborList::inverseCellWidth(L, n))) != rank) ++bad;
+          if (d.rankOfCell(NeighborList::cellOf(own.x[i], own.y[i], own.z[i], n, inv_width)) != rank) ++bad;
         // Gather (key, id, x, dx_na) to rank 0 and put them in key order.
         const int mine = static_cast<int>(own.size());
         std::vector<int> counts(static_cast<std::size_t>(size)), displs(static_cast<std::size_t>(size), 0);
